@@ -1,0 +1,20 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>fuzzypi_bag</name>
+  <version>0.1.0</version>
+  <description>Record ROS 2 topics to rosbag2 MCAP bags and replay them, without rosbag2.</description>
+  <maintainer email="maintainers@fuzzypi.dev">fuzzypi maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-rosbags</exec_depend>
+  <exec_depend>python3-mcap</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

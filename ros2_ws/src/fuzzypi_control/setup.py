@@ -1,0 +1,25 @@
+from setuptools import find_packages, setup
+
+package_name = 'fuzzypi_control'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='fuzzypi maintainers',
+    maintainer_email='maintainers@fuzzypi.dev',
+    description='PoE inverse kinematics and adaptive Fuzzy-PI end-effector control (the controller side).',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'ik_node = fuzzypi_control.ik_node:main',
+            'fuzzy_pi_node = fuzzypi_control.fuzzy_pi_node:main',
+        ],
+    },
+)
