@@ -1,0 +1,23 @@
+# The robot, shared by every node ("/**" matches any node name). Each node is started with
+#   --params-file config/robot.yaml --params-file config/<its own>.yaml
+/**:
+  ros__parameters:
+    # Relative paths are resolved against FUZZYPI_ROOT (set by scripts/env.sh), else the cwd.
+    urdf_path: urdf/thor_rd.urdf
+    world_frame: world
+    # Base of the arm's kinematic chain; the paper's "base frame ... set to the torso".
+    base_link: torso
+    # Tool flange of the controlled right arm: the end-effector frame.
+    ee_link: r_tool_flange
+    # The controlled arm, proximal to distal. This order is the order of every element of
+    # /arm_controller/commands (rad/s), as in a ros2_control JointGroupVelocityController.
+    arm_joints:
+      - r_shoulder_pitch
+      - r_shoulder_roll
+      - r_shoulder_yaw
+      - r_elbow_pitch
+      - r_wrist_yaw
+      - r_wrist_roll
+      - r_wrist_pitch
+    # One control step of the whole graph [s]; the simulator advances this much per command.
+    control_period: 0.004
