@@ -1,0 +1,41 @@
+# fuzzypi: `make demo` runs the paper's experiment end to end, `make test` the test suite.
+# Each target sets up whatever is missing first (scripts/setup.sh is idempotent).
+SHELL := /bin/bash
+ENV := source scripts/env.sh
+PYTEST_ARGS ?=
+
+.PHONY: help setup test demo bench lint format lock clean
+
+help:
+	@echo "make setup   venv + pinned ROS 2 Jazzy wheels + colcon build (idempotent)"
+	@echo "make test    setup, then the whole test suite (pytest)"
+	@echo "make demo    setup, then the paper's experiment: bags/, results/"
+	@echo "make bench   setup, then every benchmark: one table, results/bench.json"
+	@echo "make lint    ruff check + format check"
+
+setup:
+	@bash scripts/setup.sh
+
+test: setup
+	@$(ENV) && python -m pytest $(PYTEST_ARGS)
+
+demo: setup
+	@bash scripts/run_experiment.sh
+
+bench: setup
+	@$(ENV) && python scripts/bench.py
+
+lint: setup
+	@$(ENV) && ruff check . && ruff format --check .
+
+format: setup
+	@$(ENV) && ruff check --fix . && ruff format .
+
+# Regenerate the full transitive pins for this interpreter from the current venv.
+lock: setup
+	@$(ENV) && py=$$(python -c 'import sys; print(f"{sys.version_info[0]}{sys.version_info[1]}")') && \
+	  env -u PYTHONPATH python -m pip freeze --exclude-editable | grep -v -e '^-e ' -e '^fuzzypi' > requirements/constraints-py$$py.txt && \
+	  echo "wrote requirements/constraints-py$$py.txt"
+
+clean:
+	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log
