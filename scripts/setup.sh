@@ -97,10 +97,13 @@ src_hash="$(cd "$ROOT/ros2_ws/src" && find . -type f ! -name '*.pyc' ! -path '*/
 build_stamp="$ROOT/ros2_ws/install/.fuzzypi-build"
 if [ "$(cat "$build_stamp" 2>/dev/null)" != "$src_hash" ]; then
   log "building ros2_ws with colcon"
+  mkdir -p "$ROOT/ros2_ws/log"
+  build_log="$ROOT/ros2_ws/log/setup-build.log"
   (cd "$ROOT/ros2_ws" && colcon --log-base log build --symlink-install \
-      --event-handlers console_cohesion- status- summary+ \
-      --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" >/dev/null) \
-    || die "colcon build failed; see ros2_ws/log/latest_build"
+      --event-handlers console_direct- status- \
+      --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python") >"$build_log" 2>&1 \
+    || { tail -30 "$build_log" >&2; die "colcon build failed (log: $build_log)"; }
+  grep -E '^Summary:' "$build_log" | sed 's/^/[setup] colcon: /' || true
   echo "$src_hash" >"$build_stamp"
 else
   log "ros2_ws up to date"
