@@ -1,0 +1,69 @@
+"""Read node parameters from the same ROS 2 parameter YAML files the nodes are started with.
+
+The batch runner must see exactly what each node sees, so it resolves a node's parameters the
+way rcl does for ``--params-file A --params-file B``: files in order, and in each file the
+wildcard section (``/**``) first, then the node's own section (``name`` or ``/name``); a later
+value replaces an earlier one.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+class ParamsError(ValueError):
+    """A parameter file cannot be used."""
+
+
+def project_root() -> Path:
+    """FUZZYPI_ROOT (set by scripts/env.sh), else the current directory."""
+    return Path(os.environ.get('FUZZYPI_ROOT', '.')).resolve()
+
+
+def resolve_path(path: str | os.PathLike[str]) -> Path:
+    """Resolve a path parameter: absolute as is, relative to the project root otherwise."""
+    p = Path(path)
+    return p if p.is_absolute() else project_root() / p
+
+
+def node_parameters(node_name: str, files: Iterable[str | os.PathLike[str]],
+                    overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Parameters of node ``node_name`` from ROS 2 parameter files, then ``overrides``."""
+    params: dict[str, Any] = {}
+    for file in files:
+        path = resolve_path(file)
+        try:
+            doc = yaml.safe_load(path.read_text()) or {}
+        except FileNotFoundError as exc:
+            raise ParamsError(f'{path}: parameter file not found') from exc
+        except yaml.YAMLError as exc:
+            raise ParamsError(f'{path}: not valid YAML: {exc}') from exc
+        if not isinstance(doc, dict):
+            raise ParamsError(f'{path}: top level must map node names to sections')
+        for key in ('/**', node_name, f'/{node_name}'):
+            section = doc.get(key)
+            if section is None:
+                continue
+            values = section.get('ros__parameters') if isinstance(section, dict) else None
+            if not isinstance(values, dict):
+                raise ParamsError(f'{path}: section {key!r} has no ros__parameters mapping')
+            params.update(_flatten(values))
+    params.update(overrides or {})
+    return params
+
+
+def _flatten(values: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
+    """Nested parameter maps become dotted names, as rclpy declares them."""
+    flat: dict[str, Any] = {}
+    for key, value in values.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            flat.update(_flatten(value, f'{name}.'))
+        else:
+            flat[name] = value
+    return flat

@@ -1,0 +1,25 @@
+from setuptools import find_packages, setup
+
+package_name = 'fuzzypi_experiments'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='fuzzypi maintainers',
+    maintainer_email='maintainers@fuzzypi.dev',
+    description='The paper\'s experiment: batch runner and analysis of recorded bags.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'batch_run = fuzzypi_experiments.batch:main',
+            'analyze = fuzzypi_experiments.analysis:main',
+        ],
+    },
+)
