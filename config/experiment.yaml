@@ -1,0 +1,31 @@
+# The paper's experiment (Section 5): two conditions x two controllers, one 10 s reach each.
+# Read by scripts/run_experiment.sh (graph runs) and fuzzypi_experiments.batch (in-process runs);
+# node parameters themselves stay in the node files (robot.yaml, sim.yaml, ik.yaml, fuzzy_pi.yaml).
+
+duration: 10.0        # s of sim time: the reach of Figs. 6-8
+metric_start: 6.0     # Table 2 averages |deviation| from 6 s into the motion on
+
+# Condition name -> sim_node payload_mass [kg]. The paper's tool is 5.0 kg (Section 5).
+conditions:
+  no_mass: 0.0
+  mass: 5.0
+
+controllers: [pi, fuzzy_pi]   # fuzzy_pi_node `mode`
+
+# Table 2 of the paper [m], shown beside ours in results/.
+paper_table2:
+  no_mass: {pi: {x: 0.04701, y: 0.01897, z: 0.12726}, fuzzy_pi: {x: 0.03549, y: 0.01567, z: 0.11043}}
+  mass: {pi: {x: 0.03502, y: 0.01277, z: 0.12889}, fuzzy_pi: {x: 0.02053, y: 0.00496, z: 0.10050}}
+
+# Topics each run records to bags/<condition>_<controller>/.
+record_topics:
+  - /clock
+  - /joint_states
+  - /imu/torso
+  - /torso/angular_momentum
+  - /torso/pose
+  - /ee/pose
+  - /ee/target
+  - /fuzzy_pi/cmd_vel
+  - /fuzzy_pi/state
+  - /arm_controller/commands
