@@ -55,8 +55,17 @@ def main() -> int:
 
     header = ('benchmark', 'value', 'unit', 'peer', 'peer value', 'ratio', 'goal')
     table = [header] + [
-        (r.name, _fmt(r.value), r.unit, r.peer or '-', _fmt(r.peer_value), _fmt(r.ratio),
-         r.goal or '-') for _, r in rows]
+        (
+            r.name,
+            _fmt(r.value),
+            r.unit,
+            r.peer or '-',
+            _fmt(r.peer_value),
+            _fmt(r.ratio),
+            r.goal or '-',
+        )
+        for _, r in rows
+    ]
     widths = [max(len(str(row[i])) for row in table) for i in range(len(header))]
     print()
     for i, row in enumerate(table):
@@ -70,12 +79,22 @@ def main() -> int:
             print(f'  {n}: {note}')
 
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps({
-        'machine': {'python': platform.python_version(), 'machine': platform.machine(),
-                    'processor': platform.processor(), 'node': platform.node()},
-        'results': [{'module': m, **r.as_dict()} for m, r in rows],
-        'failed_modules': failures,
-    }, indent=2) + '\n')
+    args.out.write_text(
+        json.dumps(
+            {
+                'machine': {
+                    'python': platform.python_version(),
+                    'machine': platform.machine(),
+                    'processor': platform.processor(),
+                    'node': platform.node(),
+                },
+                'results': [{'module': m, **r.as_dict()} for m, r in rows],
+                'failed_modules': failures,
+            },
+            indent=2,
+        )
+        + '\n'
+    )
     print(f'\nwrote {args.out.relative_to(ROOT)}')
     return 1 if failures else 0
 

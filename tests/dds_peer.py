@@ -1,7 +1,7 @@
 """One side of the two-process DDS test: ``pub`` or ``sub`` of fuzzypi_msgs/FuzzyPIState.
 
-    python tests/dds_peer.py pub N   publishes N numbered states once a subscriber matched
-    python tests/dds_peer.py sub N   prints each received state as one JSON line, exits after N
+python tests/dds_peer.py pub N   publishes N numbered states once a subscriber matched
+python tests/dds_peer.py sub N   prints each received state as one JSON line, exits after N
 """
 
 from __future__ import annotations

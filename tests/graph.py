@@ -21,15 +21,25 @@ class NodeProcess:
     Use as a context manager; on exit the node gets SIGINT, then SIGTERM, then SIGKILL.
     """
 
-    def __init__(self, package: str, executable: str, args: Sequence[str] = (), *,
-                 env: dict[str, str] | None = None) -> None:
+    def __init__(
+        self,
+        package: str,
+        executable: str,
+        args: Sequence[str] = (),
+        *,
+        env: dict[str, str] | None = None,
+    ) -> None:
         self.name = f'{package}/{executable}'
-        self.log = tempfile.NamedTemporaryFile(
-            'w+', prefix=f'{executable}-', suffix='.log', delete=False)
+        self.log = tempfile.NamedTemporaryFile(  # noqa: SIM115 - lives as long as the node
+            'w+', prefix=f'{executable}-', suffix='.log', delete=False
+        )
         self.proc = subprocess.Popen(
             [str(RUN_NODE), package, executable, *args],
-            stdout=self.log, stderr=subprocess.STDOUT, env={**os.environ, **(env or {})},
-            start_new_session=True)
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+            env={**os.environ, **(env or {})},
+            start_new_session=True,
+        )
 
     def output(self) -> str:
         return Path(self.log.name).read_text(errors='replace')
@@ -59,8 +69,9 @@ class NodeProcess:
         self.stop()
 
 
-def wait_until(predicate: Callable[[], bool], timeout: float, what: str,
-               poll: float = 0.05) -> None:
+def wait_until(
+    predicate: Callable[[], bool], timeout: float, what: str, poll: float = 0.05
+) -> None:
     """Poll ``predicate`` until it holds; fail the test naming ``what`` after ``timeout`` s."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:

@@ -19,7 +19,11 @@ def _env_after_sourcing(extra: dict[str, str]) -> dict[str, str]:
     env.update(extra)
     out = subprocess.run(
         ['bash', '-c', f'source {ROOT}/scripts/env.sh && env -0'],
-        env=env, check=True, capture_output=True, text=True).stdout
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
     return dict(item.split('=', 1) for item in out.split('\0') if '=' in item)
 
 
@@ -41,8 +45,11 @@ def test_test_session_has_its_own_domain():
 
 
 def test_launcher_refuses_an_unknown_executable():
-    result = subprocess.run([str(ROOT / 'scripts/run_node.sh'), 'fuzzypi_sim', 'no_such_exe'],
-                            capture_output=True, text=True)
+    result = subprocess.run(
+        [str(ROOT / 'scripts/run_node.sh'), 'fuzzypi_sim', 'no_such_exe'],
+        capture_output=True,
+        text=True,
+    )
     assert result.returncode != 0
     assert "no executable 'no_such_exe'" in result.stderr or 'No executable' in result.stderr
 
@@ -62,10 +69,18 @@ def test_colcon_installed_every_declared_executable():
 @pytest.mark.graph
 def test_fuzzy_pi_state_crosses_dds_between_two_processes():
     count = 20
-    sub = subprocess.Popen([sys.executable, str(PEER), 'sub', str(count)],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    pub = subprocess.Popen([sys.executable, str(PEER), 'pub', str(count)],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    sub = subprocess.Popen(
+        [sys.executable, str(PEER), 'sub', str(count)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    pub = subprocess.Popen(
+        [sys.executable, str(PEER), 'pub', str(count)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     sub_out, sub_err = sub.communicate(timeout=60)
     pub.communicate(timeout=60)
     assert sub.returncode == 0, sub_err
@@ -75,6 +90,11 @@ def test_fuzzy_pi_state_crosses_dds_between_two_processes():
     last = got[-1]
     assert last['mode'] == 1
     assert last['sets'] == ['NL', 'NS', 'ZO', 'PS', 'PL']
-    assert last['axes'][2] == ['z', pytest.approx(0.01 * (count - 1) + 2), pytest.approx(1.2),
-                               0.5, (count - 1) % 25]
+    assert last['axes'][2] == [
+        'z',
+        pytest.approx(0.01 * (count - 1) + 2),
+        pytest.approx(1.2),
+        0.5,
+        (count - 1) % 25,
+    ]
     assert last['rejected'] == count - 1

@@ -14,7 +14,7 @@ setup(
     zip_safe=True,
     maintainer='fuzzypi maintainers',
     maintainer_email='maintainers@fuzzypi.dev',
-    description='The paper\'s experiment: batch runner and analysis of recorded bags.',
+    description="The paper's experiment: batch runner and analysis of recorded bags.",
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -31,8 +31,11 @@ def resolve_path(path: str | os.PathLike[str]) -> Path:
     return p if p.is_absolute() else project_root() / p
 
 
-def node_parameters(node_name: str, files: Iterable[str | os.PathLike[str]],
-                    overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
+def node_parameters(
+    node_name: str,
+    files: Iterable[str | os.PathLike[str]],
+    overrides: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
     """Parameters of node ``node_name`` from ROS 2 parameter files, then ``overrides``."""
     params: dict[str, Any] = {}
     for file in files:
