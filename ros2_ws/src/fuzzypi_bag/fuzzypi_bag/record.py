@@ -1,0 +1,249 @@
+"""bag_record: record topics to a rosbag2 MCAP bag with serialized (raw) subscriptions.
+
+Parameters (see config/bag.yaml): ``output`` (bag folder, must not exist; default
+``rosbag2_<UTC time>`` in the working directory), ``topics`` (record these; empty: every topic
+discovered, including ones that appear later), ``exclude_topics``, ``compression`` (``none`` |
+``zstd``), ``chunk_size`` [bytes], ``flush_period`` [s], ``discovery_period`` [s],
+``queue_depth`` and the standard ``use_sim_time``.
+
+Timestamps: publish time = the publisher's source timestamp; log time = receive time, taken from
+the last ``/clock`` this recorder received when ``use_sim_time`` is true (nothing is stored before
+the first ``/clock``; ``/clock`` itself is recorded), else the DDS receive timestamp.
+SIGINT/SIGTERM: stop, take what DDS already delivered, finalise the bag and metadata.yaml, log
+the stored count per topic (also in metadata.yaml, and ``custom_data`` holds the drop counts).
+"""
+
+from __future__ import annotations
+
+import importlib
+import signal
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from .errors import BagError, ConfigError, DefinitionError
+from .msgdefs import complete_definition, split_type
+from .qos import profile_to_map, subscription_qos
+from .storage import BagWriter, WriterOptions
+
+CLOCK_TOPIC = '/clock'
+
+
+def message_class(msgtype: str) -> type:
+    """The Python class of an installed ROS message type (DefinitionError if not installed)."""
+    pkg, name = split_type(msgtype)
+    try:
+        return getattr(importlib.import_module(f'{pkg}.msg'), name)
+    except (ImportError, AttributeError):
+        raise DefinitionError(
+            f'message type {msgtype} is not installed (no {pkg}.msg.{name}).'
+        ) from None
+
+
+def is_hidden(topic: str) -> bool:
+    return any(part.startswith('_') for part in topic.split('/'))
+
+
+class Recorder(Node):
+    """Subscribes raw to the selected topics and writes every message to a BagWriter."""
+
+    def __init__(self) -> None:
+        super().__init__('bag_record')
+        stamp = datetime.now(timezone.utc).strftime('%Y_%m_%d-%H_%M_%S')
+        output = self.declare_parameter('output', '').value or f'rosbag2_{stamp}'
+        self.topics_wanted = list(
+            self.declare_parameter('topics', Parameter.Type.STRING_ARRAY).value or []
+        )
+        self.exclude = set(
+            self.declare_parameter('exclude_topics', ['/rosout', '/parameter_events']).value
+        )
+        options = WriterOptions(
+            compression=self.declare_parameter('compression', 'none').value,
+            chunk_size=self.declare_parameter('chunk_size', 256 * 1024).value,
+        )
+        flush_period = self.declare_parameter('flush_period', 1.0).value
+        discovery_period = self.declare_parameter('discovery_period', 0.5).value
+        self.depth = self.declare_parameter('queue_depth', 1000).value
+        if flush_period <= 0 or discovery_period <= 0 or self.depth < 1:
+            raise ConfigError('flush_period, discovery_period and queue_depth must be positive.')
+        self.sim_time = self.get_parameter('use_sim_time').value
+        if self.sim_time and self.topics_wanted and CLOCK_TOPIC not in self.topics_wanted:
+            self.topics_wanted.append(CLOCK_TOPIC)
+
+        self.writer = BagWriter(Path(output), options)
+        self.sim_ns: int | None = None
+        self.dropped_before_clock: dict[str, int] = {}
+        self.skipped: set[str] = set()
+        self.subs: dict[str, object] = {}
+        self.recorded: set[str] = set()
+        self.received = 0
+        if self.sim_time:
+            # The sim clock this recorder stamps with, updated in callback order.
+            self._subscribe(CLOCK_TOPIC, 'rosgraph_msgs/msg/Clock', record=False)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(discovery_period, self.discover, clock=steady)
+        self.create_timer(flush_period, self.writer.flush, clock=steady)
+        self.get_logger().info(
+            f'recording to {self.writer.folder} '
+            f'({"topics " + " ".join(self.topics_wanted) if self.topics_wanted else "all topics"}'
+            f', {options.compression}, chunk {options.chunk_size} B'
+            f'{", sim time" if self.sim_time else ""})'
+        )
+        self.discover()
+
+    def _selected(self, topic: str) -> bool:
+        if self.topics_wanted:
+            return topic in self.topics_wanted
+        return topic not in self.exclude and not is_hidden(topic)
+
+    def discover(self) -> None:
+        """Subscribe to every selected topic that has a publisher and is not recorded yet."""
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.recorded or topic in self.skipped or not self._selected(topic):
+                continue
+            if len(types) != 1:
+                self.get_logger().warn(f'not recording {topic}: several types {types}')
+                self.skipped.add(topic)
+                continue
+            if not self.get_publishers_info_by_topic(topic):
+                continue  # wait for a publisher: its QoS decides ours
+            try:
+                self._subscribe(topic, types[0])
+            except DefinitionError as exc:
+                self.get_logger().error(f'not recording {topic}: {exc}')
+                self.skipped.add(topic)
+
+    def _subscribe(self, topic: str, msgtype: str, record: bool = True) -> None:
+        cls = message_class(msgtype)
+        infos = self.get_publishers_info_by_topic(topic)
+        offered = [i.qos_profile for i in infos]
+        qos = subscription_qos(offered, self.depth)
+        channel = None
+        if record:
+            type_hash = str(infos[0].topic_type_hash) if infos else ''
+            channel = self.writer.add_topic(
+                topic,
+                msgtype,
+                complete_definition(msgtype),
+                type_hash,
+                [profile_to_map(q) for q in offered],
+            )
+            self.recorded.add(topic)
+        if topic == CLOCK_TOPIC and self.sim_time:
+            old = self.subs.pop(topic, None)
+            if old is not None:
+                self.destroy_subscription(old)
+            callback = self._clock_callback(channel)
+        else:
+            callback = self._callback(topic, channel)
+        self.subs[topic] = self.create_subscription(cls, topic, callback, qos, raw=True)
+        if record:
+            self.get_logger().info(
+                f'recording {topic} [{msgtype}] {qos.reliability.name.lower()}/'
+                f'{qos.durability.name.lower()} ({len(offered)} publisher(s))'
+            )
+
+    def _clock_callback(self, channel: int | None):
+        writer = self.writer
+
+        def on_clock(data: bytes, info: dict) -> None:
+            t = deserialize_message(data, ClockMsg).clock
+            self.sim_ns = t.sec * 1_000_000_000 + t.nanosec
+            self.received += 1
+            if channel is not None:
+                writer.write(channel, self.sim_ns, info['source_timestamp'], data)
+
+        return on_clock
+
+    def _callback(self, topic: str, channel: int):
+        writer = self.writer
+        sim_time = self.sim_time
+
+        def on_message(data: bytes, info: dict) -> None:
+            self.received += 1
+            if sim_time:
+                if self.sim_ns is None:
+                    self.dropped_before_clock[topic] = self.dropped_before_clock.get(topic, 0) + 1
+                    self.get_logger().warn(
+                        'no /clock yet: not storing messages', throttle_duration_sec=2.0
+                    )
+                    return
+                log_time = self.sim_ns
+            else:
+                log_time = info['received_timestamp']
+            writer.write(channel, log_time, info['source_timestamp'], data)
+
+        return on_message
+
+    def finish(self) -> dict:
+        """Close the bag; log and return per-topic stored counts."""
+        counts = self.writer.counts()
+        for topic, n in sorted(self.dropped_before_clock.items()):
+            self.writer.custom_data[f'dropped_before_clock:{topic}'] = str(n)
+        self.writer.custom_data['recorder'] = 'fuzzypi_bag/bag_record'
+        self.writer.close()
+        total = sum(counts.values())
+        for topic, n in sorted(counts.items()):
+            self.get_logger().info(f'stored {topic}: {n}')
+        dropped = sum(self.dropped_before_clock.values())
+        self.get_logger().info(
+            f'bag closed: {self.writer.folder} stored {total} messages'
+            f' on {len(counts)} topics, {dropped} dropped before the first /clock'
+        )
+        return counts
+
+
+def run(executor: SingleThreadedExecutor, node: Recorder, stop: list[bool]) -> None:
+    """Spin until a stop is asked for, then take what DDS has already delivered."""
+    while not stop:
+        executor.spin_once(timeout_sec=0.1)
+    deadline = time.monotonic() + 2.0
+    quiet = 0
+    while quiet < 3 and time.monotonic() < deadline:
+        before = node.received
+        executor.spin_once(timeout_sec=0.02)
+        quiet = quiet + 1 if node.received == before else 0
+
+
+def main(args: list[str] | None = None) -> int:
+    stop: list[bool] = []
+
+    def on_signal(signum: int, _frame: object) -> None:
+        stop.append(True)
+
+    # Our own handlers for both signals (rclpy's would shut the context before we drain).
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    node = None
+    code = 0
+    try:
+        node = Recorder()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        run(executor, node, stop)
+        node.finish()
+    except BagError as exc:
+        print(f'bag_record: error: {exc}', file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            if not node.writer.closed:
+                node.finish()  # an unexpected error: still leave a finalised bag behind
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,209 @@
+"""A synthetic publisher process for the bag tests and benchmark (not part of a robot run).
+
+    python -m fuzzypi_bag.synth --count 500 --rate 250 --sim-time --joints 31 --out pub.json
+
+Publishes, per step k, ``/clock`` (with ``--sim-time``; t_k = k * period) and then
+``/joint_states`` (JointState, ``--joints`` joints), ``/ee/pose`` (PoseStamped) and
+``/fuzzy_pi/state`` (fuzzypi_msgs/FuzzyPIState), each stamped t_k, reliable keep_last 10 like
+the graph's state topics. Payloads are CDR built with rosbags from the installed .msg files and
+published as serialized bytes, so the exact bytes put on DDS are known: ``--out`` gets a JSON
+with, per topic, the count published and the sha256 of the payloads in order.
+``--pre-clock K`` publishes K data steps before the first ``/clock`` (a recorder on sim time must
+not store them). ``--wait-subs N`` waits until every topic has N subscriptions before starting.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import signal
+import sys
+import time
+
+import numpy as np
+import rclpy
+from fuzzypi_msgs.msg import FuzzyPIState
+from geometry_msgs.msg import PoseStamped
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from .msgdefs import installed_typestore
+
+TYPES = {
+    '/joint_states': ('sensor_msgs/msg/JointState', JointState),
+    '/ee/pose': ('geometry_msgs/msg/PoseStamped', PoseStamped),
+    '/fuzzy_pi/state': ('fuzzypi_msgs/msg/FuzzyPIState', FuzzyPIState),
+}
+
+
+class Payloads:
+    """CDR payloads of step k for each topic (deterministic)."""
+
+    def __init__(self, joints: int) -> None:
+        self.ts = installed_typestore([t for t, _ in TYPES.values()] + ['rosgraph_msgs/msg/Clock'])
+        self.joints = joints
+        self.names = [f'joint_{i:02d}' for i in range(joints)]
+
+    def _t(self, ns: int):
+        return self.ts.types['builtin_interfaces/msg/Time'](sec=ns // 10**9, nanosec=ns % 10**9)
+
+    def _header(self, ns: int, frame: str):
+        return self.ts.types['std_msgs/msg/Header'](stamp=self._t(ns), frame_id=frame)
+
+    def clock(self, ns: int) -> bytes:
+        msg = self.ts.types['rosgraph_msgs/msg/Clock'](clock=self._t(ns))
+        return bytes(self.ts.serialize_cdr(msg, 'rosgraph_msgs/msg/Clock'))
+
+    def build(self, topic: str, k: int, ns: int) -> bytes:
+        T = self.ts.types
+        s = k * 0.004
+        if topic == '/joint_states':
+            q = np.sin(s + np.arange(self.joints))
+            msg = T['sensor_msgs/msg/JointState'](
+                header=self._header(ns, ''), name=self.names, position=q, velocity=np.cos(q),
+                effort=q * 0.5,
+            )  # fmt: skip
+        elif topic == '/ee/pose':
+            P, Q = T['geometry_msgs/msg/Point'], T['geometry_msgs/msg/Quaternion']
+            msg = T['geometry_msgs/msg/PoseStamped'](
+                header=self._header(ns, 'world'),
+                pose=T['geometry_msgs/msg/Pose'](
+                    position=P(x=0.3 + 0.05 * math.sin(s), y=-0.2, z=1.0 + 0.01 * k),
+                    orientation=Q(x=0.0, y=0.0, z=0.0, w=1.0),
+                ),
+            )
+        else:
+            Ax = T['fuzzypi_msgs/msg/FuzzyPIAxis']
+            axes = [
+                Ax(name=n, desired=s * (i + 1), measured=s, error=s * i, error_integral=0.1 * k,
+                   error_change=1e-3 * i, momentum_change=-1e-3 * k,
+                   error_membership=np.linspace(0, 1, 5), momentum_membership=np.full(5, 0.2),
+                   rule_strength=np.arange(25.0) * s, adaptive=bool(k % 2), kp=2.0 + s, ki=0.5,
+                   feedforward=0.0, command=0.01 * i, saturated=False)
+                for i, n in enumerate('xyz')
+            ]  # fmt: skip
+            msg = T['fuzzypi_msgs/msg/FuzzyPIState'](
+                header=self._header(ns, 'world'), mode=1, set_names=['NL', 'NS', 'ZO', 'PS', 'PL'],
+                axes=axes, trajectory_time=s, rejected_inputs=k // 100,
+            )  # fmt: skip
+        return bytes(self.ts.serialize_cdr(msg, TYPES[topic][0]))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--count', type=int, default=100, help='steps to publish')
+    ap.add_argument('--rate', type=float, default=250.0, help='steps per second (wall)')
+    ap.add_argument('--period', type=float, default=0.004, help='sim time per step [s]')
+    ap.add_argument('--topics', nargs='+', default=list(TYPES), choices=list(TYPES))
+    ap.add_argument('--joints', type=int, default=31)
+    ap.add_argument('--sim-time', action='store_true', help='publish /clock before each step')
+    ap.add_argument('--pre-clock', type=int, default=0, help='data steps before the first /clock')
+    ap.add_argument('--wait-subs', type=int, default=0)
+    ap.add_argument('--wait-timeout', type=float, default=20.0)
+    ap.add_argument('--depth', type=int, default=10)
+    ap.add_argument('--out', default='')
+    args = ap.parse_args(argv)
+
+    rclpy.init()
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(3))
+    node = Node('bag_synth')
+    qos = QoSProfile(depth=args.depth, reliability=ReliabilityPolicy.RELIABLE)
+    pubs = {t: node.create_publisher(TYPES[t][1], t, qos) for t in args.topics}
+    clock_pub = node.create_publisher(Clock, '/clock', qos) if args.sim_time else None
+    payloads = Payloads(args.joints)
+    hashes = {t: hashlib.sha256() for t in [*pubs, '/clock']}
+    counts = dict.fromkeys(hashes, 0)
+    # What a sim-time recorder must store: everything from the first /clock on.
+    hashes_ac = {t: hashlib.sha256() for t in hashes}
+    counts_ac = dict.fromkeys(hashes, 0)
+    clock_seen = [False]
+
+    every = list(pubs.values()) + ([clock_pub] if clock_pub else [])
+    deadline = time.monotonic() + args.wait_timeout
+    while args.wait_subs and time.monotonic() < deadline:
+        if all(p.get_subscription_count() >= args.wait_subs for p in every):
+            break
+        time.sleep(0.05)
+    else:
+        if args.wait_subs:
+            print(f'synth: subscribers missing after {args.wait_timeout} s', file=sys.stderr)
+    time.sleep(0.3)  # let the matched readers finish their side of discovery
+
+    def send(topic, pub, data):
+        pub.publish(data)
+        hashes[topic].update(data)
+        counts[topic] += 1
+        if clock_seen[0]:
+            hashes_ac[topic].update(data)
+            counts_ac[topic] += 1
+
+    t0 = time.monotonic()
+    for k in range(1, args.count + args.pre_clock + 1):
+        target = t0 + k / args.rate
+        while (now := time.monotonic()) < target:
+            time.sleep(min(target - now, 0.002))
+        ns = k * round(args.period * 1e9)
+        if clock_pub and k == args.pre_clock + 1 and args.pre_clock:
+            # Let readers take the clock-less steps before /clock starts: across topics a
+            # reader's executor need not keep arrival order.
+            time.sleep(0.5)
+            t0 += 0.5
+            target += 0.5
+        if clock_pub and k > args.pre_clock:
+            clock_seen[0] = True
+            send('/clock', clock_pub, payloads.clock(ns))
+        for topic, pub in pubs.items():
+            send(topic, pub, payloads.build(topic, k, ns))
+    wall = time.monotonic() - t0
+    for p in every:
+        p.wait_for_all_acked(rclpy.duration.Duration(seconds=5.0))
+    summary = {
+        'topics': {
+            t: {
+                'count': counts[t],
+                'sha256': hashes[t].hexdigest(),
+                'count_after_clock': counts_ac[t],
+                'sha256_after_clock': hashes_ac[t].hexdigest(),
+            }
+            for t in hashes
+        },
+        'pre_clock': args.pre_clock,
+        'wall_s': wall,
+        'first_ns': (1 + args.pre_clock) * round(args.period * 1e9),
+        'last_ns': (args.count + args.pre_clock) * round(args.period * 1e9),
+    }
+    if not clock_pub:
+        del summary['topics']['/clock']
+    text = json.dumps(summary, indent=1)
+    if args.out:
+        with open(args.out, 'w') as f:
+            f.write(text)
+    else:
+        print(text)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
+
+
+def run_synth(*args: str, timeout: float = 60.0) -> dict:
+    """Run this publisher in its own process (tests, benchmark); return its JSON summary."""
+    import os
+    import subprocess
+    import tempfile
+
+    with tempfile.NamedTemporaryFile('r', suffix='.json') as out:
+        proc = subprocess.run(
+            [sys.executable, '-m', 'fuzzypi_bag.synth', *args, '--out', out.name],
+            capture_output=True, text=True, timeout=timeout, env=dict(os.environ),
+        )  # fmt: skip
+        if proc.returncode != 0:
+            raise RuntimeError(f'synth failed ({proc.returncode}): {proc.stderr[-2000:]}')
+        return json.load(open(out.name))
