@@ -31,7 +31,7 @@ AXES = {'x': (1.0, 0.0, 0.0), 'y': (0.0, 1.0, 0.0), 'z': (0.0, 0.0, 1.0)}
 
 @dataclass(frozen=True)
 class Shape:
-    """A solid primitive: ``box`` (size = x, y, z), ``cylinder`` along z (radius, length), ``sphere``."""
+    """A solid: ``box`` (size x, y, z), ``cylinder`` along z (radius, length) or ``sphere``."""
 
     kind: str
     size: tuple[float, ...]
@@ -41,8 +41,11 @@ class Shape:
         """Principal moments (ixx, iyy, izz) of a solid of ``mass`` about its centre [kg m^2]."""
         if self.kind == 'box':
             x, y, z = self.size
-            return (mass * (y * y + z * z) / 12, mass * (x * x + z * z) / 12,
-                    mass * (x * x + y * y) / 12)
+            return (
+                mass * (y * y + z * z) / 12,
+                mass * (x * x + z * z) / 12,
+                mass * (x * x + y * y) / 12,
+            )
         if self.kind == 'cylinder':
             r, h = self.size
             side = mass * (3 * r * r + h * h) / 12
@@ -63,7 +66,7 @@ class Link:
 
 @dataclass(frozen=True)
 class Joint:
-    """A joint; ``kind`` is ``revolute`` or ``fixed``; limits are (lower, upper, velocity, effort)."""
+    """A ``revolute`` or ``fixed`` joint; limits are (lower, upper, velocity, effort)."""
 
     name: str
     kind: str
@@ -97,20 +100,61 @@ def leg(side: str) -> tuple[list[Link], list[Joint]]:
         Link(p + 'ankle_link', 0.5, Shape('box', (0.06, 0.06, 0.06))),
         Link(p + 'foot', 1.2, Shape('box', (0.24, 0.12, 0.05), (0.03, 0, -0.055))),
     ]
-    roll = (-0.5, 0.5) if side == 'l' else (-0.5, 0.5)
     joints = [
-        Joint(p + 'hip_yaw', 'revolute', 'pelvis', p + 'hip_yaw_link', (0, s * 0.10, -0.08), 'z',
-              (-0.8, 0.8, 5.0, 150.0)),
-        Joint(p + 'hip_roll', 'revolute', p + 'hip_yaw_link', p + 'hip_roll_link', (0, 0, -0.06),
-              'x', (*roll, 5.0, 250.0)),
-        Joint(p + 'hip_pitch', 'revolute', p + 'hip_roll_link', p + 'thigh', (0, 0, -0.04), 'y',
-              (-2.0, 0.6, 5.0, 300.0)),
-        Joint(p + 'knee_pitch', 'revolute', p + 'thigh', p + 'shin', (0, 0, -0.38), 'y',
-              (0.0, 2.4, 5.0, 300.0)),
-        Joint(p + 'ankle_pitch', 'revolute', p + 'shin', p + 'ankle_link', (0, 0, -0.38), 'y',
-              (-1.0, 1.0, 5.0, 200.0)),
-        Joint(p + 'ankle_roll', 'revolute', p + 'ankle_link', p + 'foot', (0, 0, 0), 'x',
-              (-0.5, 0.5, 5.0, 150.0)),
+        Joint(
+            p + 'hip_yaw',
+            'revolute',
+            'pelvis',
+            p + 'hip_yaw_link',
+            (0, s * 0.10, -0.08),
+            'z',
+            (-0.8, 0.8, 5.0, 150.0),
+        ),
+        Joint(
+            p + 'hip_roll',
+            'revolute',
+            p + 'hip_yaw_link',
+            p + 'hip_roll_link',
+            (0, 0, -0.06),
+            'x',
+            (-0.5, 0.5, 5.0, 250.0),
+        ),
+        Joint(
+            p + 'hip_pitch',
+            'revolute',
+            p + 'hip_roll_link',
+            p + 'thigh',
+            (0, 0, -0.04),
+            'y',
+            (-2.0, 0.6, 5.0, 300.0),
+        ),
+        Joint(
+            p + 'knee_pitch',
+            'revolute',
+            p + 'thigh',
+            p + 'shin',
+            (0, 0, -0.38),
+            'y',
+            (0.0, 2.4, 5.0, 300.0),
+        ),
+        Joint(
+            p + 'ankle_pitch',
+            'revolute',
+            p + 'shin',
+            p + 'ankle_link',
+            (0, 0, -0.38),
+            'y',
+            (-1.0, 1.0, 5.0, 200.0),
+        ),
+        Joint(
+            p + 'ankle_roll',
+            'revolute',
+            p + 'ankle_link',
+            p + 'foot',
+            (0, 0, 0),
+            'x',
+            (-0.5, 0.5, 5.0, 150.0),
+        ),
     ]
     return links, joints
 
@@ -133,20 +177,69 @@ def arm(side: str) -> tuple[list[Link], list[Joint]]:
     # Roll limits mirror: the right arm abducts with negative roll, the left with positive.
     roll = (-0.3, 2.0) if side == 'l' else (-2.0, 0.3)
     joints = [
-        Joint(p + 'shoulder_pitch', 'revolute', 'torso', p + 'shoulder_pitch_link',
-              (0, s * 0.22, 0.34), 'y', (-3.0, 1.5, 2.5, 120.0)),
-        Joint(p + 'shoulder_roll', 'revolute', p + 'shoulder_pitch_link', p + 'shoulder_roll_link',
-              (0, s * 0.05, 0), 'x', (*roll, 2.5, 120.0)),
-        Joint(p + 'shoulder_yaw', 'revolute', p + 'shoulder_roll_link', p + 'upper_arm',
-              (0, 0, -0.08), 'z', (-2.0, 2.0, 3.0, 60.0)),
-        Joint(p + 'elbow_pitch', 'revolute', p + 'upper_arm', p + 'elbow_link', (0, 0, -0.22), 'y',
-              (-2.4, 0.0, 3.0, 80.0)),
-        Joint(p + 'wrist_yaw', 'revolute', p + 'elbow_link', p + 'forearm', (0, 0, -0.12), 'z',
-              (-2.5, 2.5, 4.0, 30.0)),
-        Joint(p + 'wrist_roll', 'revolute', p + 'forearm', p + 'wrist_roll_link', (0, 0, -0.14),
-              'x', (-1.5, 1.5, 4.0, 30.0)),
-        Joint(p + 'wrist_pitch', 'revolute', p + 'wrist_roll_link', p + 'hand', (0, 0, 0), 'y',
-              (-1.5, 1.5, 4.0, 30.0)),
+        Joint(
+            p + 'shoulder_pitch',
+            'revolute',
+            'torso',
+            p + 'shoulder_pitch_link',
+            (0, s * 0.22, 0.34),
+            'y',
+            (-3.0, 1.5, 2.5, 120.0),
+        ),
+        Joint(
+            p + 'shoulder_roll',
+            'revolute',
+            p + 'shoulder_pitch_link',
+            p + 'shoulder_roll_link',
+            (0, s * 0.05, 0),
+            'x',
+            (*roll, 2.5, 120.0),
+        ),
+        Joint(
+            p + 'shoulder_yaw',
+            'revolute',
+            p + 'shoulder_roll_link',
+            p + 'upper_arm',
+            (0, 0, -0.08),
+            'z',
+            (-2.0, 2.0, 3.0, 60.0),
+        ),
+        Joint(
+            p + 'elbow_pitch',
+            'revolute',
+            p + 'upper_arm',
+            p + 'elbow_link',
+            (0, 0, -0.22),
+            'y',
+            (-2.4, 0.0, 3.0, 80.0),
+        ),
+        Joint(
+            p + 'wrist_yaw',
+            'revolute',
+            p + 'elbow_link',
+            p + 'forearm',
+            (0, 0, -0.12),
+            'z',
+            (-2.5, 2.5, 4.0, 30.0),
+        ),
+        Joint(
+            p + 'wrist_roll',
+            'revolute',
+            p + 'forearm',
+            p + 'wrist_roll_link',
+            (0, 0, -0.14),
+            'x',
+            (-1.5, 1.5, 4.0, 30.0),
+        ),
+        Joint(
+            p + 'wrist_pitch',
+            'revolute',
+            p + 'wrist_roll_link',
+            p + 'hand',
+            (0, 0, 0),
+            'y',
+            (-1.5, 1.5, 4.0, 30.0),
+        ),
         Joint(p + 'tool_flange_joint', 'fixed', p + 'hand', p + 'tool_flange', (0, 0, -0.12)),
     ]
     return links, joints
@@ -160,7 +253,9 @@ def robot() -> tuple[list[Link], list[Joint]]:
         Link('head', 4.0, Shape('sphere', (0.11,), (0, 0, 0.11))),
     ]
     joints = [
-        Joint('waist_yaw', 'revolute', 'pelvis', 'torso', (0, 0, 0.08), 'z', (-1.0, 1.0, 2.0, 200.0)),
+        Joint(
+            'waist_yaw', 'revolute', 'pelvis', 'torso', (0, 0, 0.08), 'z', (-1.0, 1.0, 2.0, 200.0)
+        ),
         Joint('neck', 'fixed', 'torso', 'head', (0, 0, 0.42)),
     ]
     for part in (arm('r'), arm('l'), leg('l'), leg('r')):
@@ -184,10 +279,12 @@ def link_xml(link: Link) -> str:
     return (
         f'  <link name="{link.name}">\n'
         f'    <inertial>\n      {origin}\n      <mass value="{_f(link.mass)}"/>\n'
-        f'      <inertia ixx="{_f(ixx)}" ixy="0" ixz="0" iyy="{_f(iyy)}" iyz="0" izz="{_f(izz)}"/>\n'
+        f'      <inertia ixx="{_f(ixx)}" ixy="0" ixz="0" iyy="{_f(iyy)}" iyz="0" '
+        f'izz="{_f(izz)}"/>\n'
         f'    </inertial>\n'
         f'    <visual>\n      {origin}\n      <geometry>{geometry}</geometry>\n    </visual>\n'
-        f'    <collision>\n      {origin}\n      <geometry>{geometry}</geometry>\n    </collision>\n'
+        f'    <collision>\n      {origin}\n      <geometry>{geometry}</geometry>\n'
+        f'    </collision>\n'
         f'  </link>\n'
     )
 

@@ -14,7 +14,9 @@ setup(
     zip_safe=True,
     maintainer='fuzzypi maintainers',
     maintainer_email='maintainers@fuzzypi.dev',
-    description='PyBullet simulator and mock driver of a THOR-RD-like humanoid (the robot driver side).',
+    description=(
+        'PyBullet simulator and mock driver of a THOR-RD-like humanoid (the robot driver side).'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

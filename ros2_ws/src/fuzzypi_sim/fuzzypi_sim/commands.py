@@ -46,8 +46,9 @@ def check_command(values: Sequence[float], velocity_limits: Sequence[float]) -> 
     limits = np.asarray(velocity_limits, dtype=float)
     n = limits.size
     if len(values) != n:
-        return CommandCheck(np.zeros(n), Verdict.WRONG_LENGTH,
-                            f'{len(values)} values for {n} arm joints')
+        return CommandCheck(
+            np.zeros(n), Verdict.WRONG_LENGTH, f'{len(values)} values for {n} arm joints'
+        )
     q_dot = np.asarray(values, dtype=float)
     if not np.all(np.isfinite(q_dot)):
         bad = [i for i, v in enumerate(q_dot) if not math.isfinite(v)]

@@ -19,7 +19,7 @@ API (what ``sim_node`` and the in-process batch runner both drive)::
   physics step re-reads the joint states and re-applies all joint torques:
 
   - arm joints: a velocity servo, PI on the velocity error with a clamped integrator (anti-windup)
-    and the joint's effort limit: ``tau = kv (q_dot_cmd - q_dot) + ki * integral(q_dot_cmd - q_dot)``.
+    and the joint's effort limit: ``tau = kv e + ki * integral(e)``, ``e = q_dot_cmd - q_dot``.
     With a zero command the integral is minus the position drift, so the arm holds against gravity
     with a small sag, as a real velocity servo does.
   - every other joint (waist, legs, left arm): a PD servo to its initial posture with finite
@@ -40,8 +40,8 @@ with the torso), in world-aligned axes, with absolute (world) velocities::
     L = sum_i [ R_i I_i R_i^T omega_i + m_i (c_i - o) x v_i ]     [N m s]
 
 with, for link ``i``: mass ``m_i``, principal inertia ``I_i`` about its centre of mass in its
-inertial frame of world orientation ``R_i``, world position ``c_i`` and world velocity ``v_i`` of its
-centre of mass and world angular velocity ``omega_i``. This is the paper's "angular momentum at
+inertial frame of world orientation ``R_i``, world position ``c_i`` and world velocity ``v_i`` of
+its centre of mass and world angular velocity ``omega_i``. This is the paper's "angular momentum at
 the torso" whose Y (pitch) component feeds the Fuzzy-PI law (eq. 15, e_h,y).
 
 Determinism: fixed time step, sleeping disabled, one PyBullet client per world, one fresh world
@@ -50,6 +50,7 @@ per reset; the same config and the same commands give bit-identical states.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import tempfile
@@ -65,20 +66,38 @@ from fuzzypi_sim.errors import CommandError, ModelError, SimConfigError
 
 GRAVITY = 9.81
 ARM_JOINTS = (
-    'r_shoulder_pitch', 'r_shoulder_roll', 'r_shoulder_yaw', 'r_elbow_pitch',
-    'r_wrist_yaw', 'r_wrist_roll', 'r_wrist_pitch',
+    'r_shoulder_pitch',
+    'r_shoulder_roll',
+    'r_shoulder_yaw',
+    'r_elbow_pitch',
+    'r_wrist_yaw',
+    'r_wrist_roll',
+    'r_wrist_pitch',
 )
 
 # Initial posture of the joints that hold still (name -> rad). The legs are slightly bent
 # (hip -0.15, knee 0.3, ankle -0.15 keeps the pelvis above the ankles); the left arm hangs.
 DEFAULT_HOLD_POSTURE = {
     'waist_yaw': 0.0,
-    'l_shoulder_pitch': 0.1, 'l_shoulder_roll': 0.15, 'l_shoulder_yaw': 0.0,
-    'l_elbow_pitch': -0.3, 'l_wrist_yaw': 0.0, 'l_wrist_roll': 0.0, 'l_wrist_pitch': 0.0,
-    'l_hip_yaw': 0.0, 'l_hip_roll': 0.0, 'l_hip_pitch': -0.15, 'l_knee_pitch': 0.3,
-    'l_ankle_pitch': -0.15, 'l_ankle_roll': 0.0,
-    'r_hip_yaw': 0.0, 'r_hip_roll': 0.0, 'r_hip_pitch': -0.15, 'r_knee_pitch': 0.3,
-    'r_ankle_pitch': -0.15, 'r_ankle_roll': 0.0,
+    'l_shoulder_pitch': 0.1,
+    'l_shoulder_roll': 0.15,
+    'l_shoulder_yaw': 0.0,
+    'l_elbow_pitch': -0.3,
+    'l_wrist_yaw': 0.0,
+    'l_wrist_roll': 0.0,
+    'l_wrist_pitch': 0.0,
+    'l_hip_yaw': 0.0,
+    'l_hip_roll': 0.0,
+    'l_hip_pitch': -0.15,
+    'l_knee_pitch': 0.3,
+    'l_ankle_pitch': -0.15,
+    'l_ankle_roll': 0.0,
+    'r_hip_yaw': 0.0,
+    'r_hip_roll': 0.0,
+    'r_hip_pitch': -0.15,
+    'r_knee_pitch': 0.3,
+    'r_ankle_pitch': -0.15,
+    'r_ankle_roll': 0.0,
 }
 
 # PD gains (kp N m/rad, kd N m s/rad) of the holding servos, by joint name without its l_/r_
@@ -128,7 +147,8 @@ class WorldConfig:
     arm_kv: tuple[float, ...] = (60.0, 60.0, 12.0, 25.0, 3.0, 3.0, 3.0)
     arm_ki: tuple[float, ...] = (3000.0, 3000.0, 600.0, 1500.0, 300.0, 300.0, 300.0)
     hold_gains: Mapping[str, tuple[float, float]] = field(
-        default_factory=lambda: dict(DEFAULT_HOLD_GAINS))
+        default_factory=lambda: dict(DEFAULT_HOLD_GAINS)
+    )
     payload_mass: float = 0.0
     payload_offset: tuple[float, float, float] = (0.0, 0.0, -0.05)  # in the ee_link frame [m]
     payload_radius: float = 0.05  # solid sphere [m]
@@ -148,14 +168,14 @@ class WorldConfig:
         if self.control_period <= 0 or abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise SimConfigError(
                 f'control_period {self.control_period} must be a positive whole multiple of '
-                f'physics_step {self.physics_step}')
+                f'physics_step {self.physics_step}'
+            )
         n = len(self.arm_joints)
         object.__setattr__(self, 'arm_joints', tuple(self.arm_joints))
         object.__setattr__(self, 'initial_arm', _tuple(self.initial_arm, n, 'initial_arm'))
         object.__setattr__(self, 'arm_kv', _tuple(self.arm_kv, n, 'arm_kv'))
         object.__setattr__(self, 'arm_ki', _tuple(self.arm_ki, n, 'arm_ki'))
-        object.__setattr__(self, 'payload_offset',
-                           _tuple(self.payload_offset, 3, 'payload_offset'))
+        object.__setattr__(self, 'payload_offset', _tuple(self.payload_offset, 3, 'payload_offset'))
         if min(self.arm_kv) < 0 or min(self.arm_ki) <= 0:
             raise SimConfigError('arm_kv must be >= 0 and arm_ki > 0')
         if not (self.payload_mass >= 0 and math.isfinite(self.payload_mass)):
@@ -207,8 +227,9 @@ def resolve_path(path: str | os.PathLike) -> Path:
     return p
 
 
-def with_payload(urdf_text: str, parent: str, mass: float, offset: Sequence[float],
-                 radius: float) -> str:
+def with_payload(
+    urdf_text: str, parent: str, mass: float, offset: Sequence[float], radius: float
+) -> str:
     """The URDF with a solid-sphere payload link ``payload`` fixed to ``parent`` at ``offset``."""
     root = ET.fromstring(urdf_text)
     if not any(link.get('name') == parent for link in root.iter('link')):
@@ -219,8 +240,16 @@ def with_payload(urdf_text: str, parent: str, mass: float, offset: Sequence[floa
     inertial = ET.SubElement(link, 'inertial')
     ET.SubElement(inertial, 'origin', xyz='0 0 0', rpy='0 0 0')
     ET.SubElement(inertial, 'mass', value=f'{mass:.9g}')
-    ET.SubElement(inertial, 'inertia', ixx=f'{inertia:.9g}', iyy=f'{inertia:.9g}',
-                  izz=f'{inertia:.9g}', ixy='0', ixz='0', iyz='0')
+    ET.SubElement(
+        inertial,
+        'inertia',
+        ixx=f'{inertia:.9g}',
+        iyy=f'{inertia:.9g}',
+        izz=f'{inertia:.9g}',
+        ixy='0',
+        ixz='0',
+        iyz='0',
+    )
     for tag in ('visual', 'collision'):
         el = ET.SubElement(link, tag)
         ET.SubElement(ET.SubElement(el, 'geometry'), 'sphere', radius=f'{radius:.9g}')
@@ -239,13 +268,21 @@ def model_urdf_text(config: WorldConfig) -> str:
     except OSError as err:
         raise ModelError(f'cannot read URDF {path}: {err}') from err
     if config.payload_mass > 0:
-        text = with_payload(text, config.ee_link, config.payload_mass, config.payload_offset,
-                            config.payload_radius)
+        text = with_payload(
+            text, config.ee_link, config.payload_mass, config.payload_offset, config.payload_radius
+        )
     return text
 
 
-def momentum_about(point: np.ndarray, mass: np.ndarray, inertia: np.ndarray,
-                   com: np.ndarray, rot: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
+def momentum_about(
+    point: np.ndarray,
+    mass: np.ndarray,
+    inertia: np.ndarray,
+    com: np.ndarray,
+    rot: np.ndarray,
+    v: np.ndarray,
+    w: np.ndarray,
+) -> np.ndarray:
     """Angular momentum of rigid bodies about ``point`` in world axes (see module docstring).
 
     Shapes: mass (n,), inertia (n, 3) principal moments, com/v/w (n, 3) world, rot (n, 3, 3)
@@ -276,9 +313,12 @@ class HumanoidWorld:
         pb.resetSimulation(physicsClientId=c)
         pb.setGravity(0, 0, -GRAVITY, physicsClientId=c)
         pb.setPhysicsEngineParameter(
-            fixedTimeStep=cfg.physics_step, numSubSteps=0,
-            numSolverIterations=cfg.solver_iterations, deterministicOverlappingPairs=1,
-            physicsClientId=c)
+            fixedTimeStep=cfg.physics_step,
+            numSubSteps=0,
+            numSolverIterations=cfg.solver_iterations,
+            deterministicOverlappingPairs=1,
+            physicsClientId=c,
+        )
         plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
         self._ground = pb.createMultiBody(0, plane, physicsClientId=c)
         pb.changeDynamics(self._ground, -1, lateralFriction=cfg.friction, physicsClientId=c)
@@ -301,8 +341,13 @@ class HumanoidWorld:
             fd, self._urdf_file = tempfile.mkstemp(prefix='fuzzypi_sim_', suffix='.urdf')
             os.close(fd)
         Path(self._urdf_file).write_text(text)
-        self.body = pb.loadURDF(self._urdf_file, [0, 0, 1.5], useFixedBase=False,
-                                flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
+        self.body = pb.loadURDF(
+            self._urdf_file,
+            [0, 0, 1.5],
+            useFixedBase=False,
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=c,
+        )
         n = pb.getNumJoints(self.body, physicsClientId=c)
         infos = [pb.getJointInfo(self.body, j, physicsClientId=c) for j in range(n)]
         self.link_index = {info[12].decode(): j for j, info in enumerate(infos)}
@@ -322,15 +367,18 @@ class HumanoidWorld:
             if name not in self.link_index:
                 raise ModelError(f'link {name!r} is not in {cfg.urdf_path}')
         self._arm = np.array([col[n] for n in cfg.arm_joints])
-        self._hold = np.array([i for i, n in enumerate(self.joint_names)
-                               if n not in cfg.arm_joints])
+        self._hold = np.array(
+            [i for i, n in enumerate(self.joint_names) if n not in cfg.arm_joints]
+        )
         self._q0 = np.zeros(len(movable))
         for name, q in cfg.hold_posture.items():
             self._q0[col[name]] = q
         self._q0[self._arm] = cfg.initial_arm
         if np.any(self._q0 < self.lower) or np.any(self._q0 > self.upper):
-            bad = [self.joint_names[i] for i in np.flatnonzero(
-                (self._q0 < self.lower) | (self._q0 > self.upper))]
+            bad = [
+                self.joint_names[i]
+                for i in np.flatnonzero((self._q0 < self.lower) | (self._q0 > self.upper))
+            ]
             raise SimConfigError(f'initial posture outside joint limits at {bad}')
         self._kp = np.zeros(len(movable))
         self._kd = np.zeros(len(movable))
@@ -346,12 +394,19 @@ class HumanoidWorld:
         self.velocity_limits = self.velocity_limits_all[self._arm]
         # Every link: no artificial damping, no sleeping; feet and ground get friction.
         for link in range(-1, n):
-            pb.changeDynamics(self.body, link, linearDamping=0.0, angularDamping=0.0,
-                              activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
-                              lateralFriction=cfg.friction, physicsClientId=c)
+            pb.changeDynamics(
+                self.body,
+                link,
+                linearDamping=0.0,
+                angularDamping=0.0,
+                activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
+                lateralFriction=cfg.friction,
+                physicsClientId=c,
+            )
         # Disable PyBullet's default velocity motors: all actuation is the torques we apply.
-        pb.setJointMotorControlArray(self.body, movable, pb.VELOCITY_CONTROL,
-                                     forces=[0.0] * len(movable), physicsClientId=c)
+        pb.setJointMotorControlArray(
+            self.body, movable, pb.VELOCITY_CONTROL, forces=[0.0] * len(movable), physicsClientId=c
+        )
         self._upper_body = self._subtree(infos, cfg.base_link)
         dyn = [pb.getDynamicsInfo(self.body, j, physicsClientId=c) for j in self._upper_body]
         self._ub_mass = np.array([d[0] for d in dyn])
@@ -373,12 +428,14 @@ class HumanoidWorld:
         c = self._client
         for j, q in zip(self._movable, self._q0, strict=True):
             pb.resetJointState(self.body, j, q, 0.0, physicsClientId=c)
-        pb.resetBasePositionAndOrientation(self.body, [0, 0, 1.5], [0, 0, 0, 1],
-                                           physicsClientId=c)
-        lowest = min(pb.getAABB(self.body, j, physicsClientId=c)[0][2]
-                     for j in range(-1, pb.getNumJoints(self.body, physicsClientId=c)))
-        pb.resetBasePositionAndOrientation(self.body, [0, 0, 1.5 - lowest + 0.001],
-                                           [0, 0, 0, 1], physicsClientId=c)
+        pb.resetBasePositionAndOrientation(self.body, [0, 0, 1.5], [0, 0, 0, 1], physicsClientId=c)
+        lowest = min(
+            pb.getAABB(self.body, j, physicsClientId=c)[0][2]
+            for j in range(-1, pb.getNumJoints(self.body, physicsClientId=c))
+        )
+        pb.resetBasePositionAndOrientation(
+            self.body, [0, 0, 1.5 - lowest + 0.001], [0, 0, 0, 1], physicsClientId=c
+        )
 
     # ---- stepping -----------------------------------------------------------------------------
     def _physics_step(self, q_dot_cmd: np.ndarray) -> None:
@@ -389,12 +446,16 @@ class HumanoidWorld:
         tau = self._kp * (self._q0 - q) - self._kd * qd
         arm = self._arm
         err = q_dot_cmd - qd[arm]
-        self._integral = np.clip(self._integral + err * self.config.physics_step,
-                                 -self._integral_limit, self._integral_limit)
+        self._integral = np.clip(
+            self._integral + err * self.config.physics_step,
+            -self._integral_limit,
+            self._integral_limit,
+        )
         tau[arm] = self._kv * err + self._ki * self._integral
         tau = np.clip(tau, -self.effort_limits, self.effort_limits)
-        pb.setJointMotorControlArray(self.body, self._movable, pb.TORQUE_CONTROL,
-                                     forces=tau.tolist(), physicsClientId=c)
+        pb.setJointMotorControlArray(
+            self.body, self._movable, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=c
+        )
         pb.stepSimulation(physicsClientId=c)
         self._tau = tau
 
@@ -415,8 +476,13 @@ class HumanoidWorld:
     # ---- read-out -----------------------------------------------------------------------------
     def _torso_kinematics(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Torso frame origin position, orientation (xyzw), origin velocity, angular velocity."""
-        s = pb.getLinkState(self.body, self.torso_index, computeLinkVelocity=1,
-                            computeForwardKinematics=1, physicsClientId=self._client)
+        s = pb.getLinkState(
+            self.body,
+            self.torso_index,
+            computeLinkVelocity=1,
+            computeForwardKinematics=1,
+            physicsClientId=self._client,
+        )
         com, origin = np.array(s[0]), np.array(s[4])
         w = np.array(s[7])
         v_origin = np.array(s[6]) + np.cross(w, origin - com)
@@ -424,8 +490,13 @@ class HumanoidWorld:
 
     def upper_body_momentum(self) -> np.ndarray:
         """Upper-body angular momentum about the torso origin, world axes [N m s]."""
-        states = pb.getLinkStates(self.body, self._upper_body, computeLinkVelocity=1,
-                                  computeForwardKinematics=1, physicsClientId=self._client)
+        states = pb.getLinkStates(
+            self.body,
+            self._upper_body,
+            computeLinkVelocity=1,
+            computeForwardKinematics=1,
+            physicsClientId=self._client,
+        )
         com = np.array([s[0] for s in states])
         rot = np.array([pb.getMatrixFromQuaternion(s[1]) for s in states]).reshape(-1, 3, 3)
         v = np.array([s[6] for s in states])
@@ -473,10 +544,8 @@ class HumanoidWorld:
 
     def close(self) -> None:
         if self._client is not None and self._client >= 0:
-            try:
+            with contextlib.suppress(pb.error):
                 pb.disconnect(physicsClientId=self._client)
-            except pb.error:
-                pass
             self._client = -1
         if self._urdf_file is not None:
             Path(self._urdf_file).unlink(missing_ok=True)
@@ -489,7 +558,5 @@ class HumanoidWorld:
         self.close()
 
     def __del__(self) -> None:
-        try:
+        with contextlib.suppress(Exception):  # interpreter shutdown
             self.close()
-        except Exception:  # noqa: BLE001 - interpreter shutdown
-            pass
