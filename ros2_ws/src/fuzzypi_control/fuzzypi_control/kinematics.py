@@ -1,0 +1,497 @@
+"""Product-of-exponentials kinematics of a serial arm (paper section 2.1-2.2), ROS-free.
+
+Two layers:
+
+* Free functions named after Modern Robotics (Lynch & Park), one formula each, for 4x4 / 6-vector
+  arguments: ``VecToso3``, ``MatrixExp3``, ``VecTose3``, ``MatrixExp6``, ``TransInv``, ``Adjoint``,
+  ``FKinSpace`` (eq. 1), ``JacobianSpace`` (eq. 4), ``JacobianBody``. They use Modern Robotics'
+  twist order ``[angular; linear]`` and closed-form (Rodrigues) exponentials, never ``expm``.
+* ``ArmKinematics``: the PoE model of one chain ``base_link -> ee_link`` of a URDF (built with
+  yourdfpy), with a fast path ``fk_and_jacobian`` precomputed for a control loop.
+
+Frames and orders:
+
+* Every result of ``ArmKinematics`` is in the base frame (the paper's torso frame) unless the name
+  says ``world``; ``ee_position_world`` / ``fk_world`` take the measured 4x4 pose of the base in the
+  world.
+* ``jacobian_space`` is the spatial Jacobian of eq. 4 in Modern Robotics order ``[w; v]`` (v is the
+  velocity of the point at the base origin). ``task_jacobian`` is what a Cartesian controller
+  commands, in the ROS order ``[linear velocity of the end-effector point; angular velocity]``.
+  The one conversion between the two orders is ``space_to_point_jacobian``.
+
+Example::
+
+    kin = ArmKinematics.from_urdf('urdf/thor_rd.urdf', 'torso', 'r_tool_flange', joint_names)
+    T = kin.fk(q)                      # 4x4, ee in torso frame, eq. 1
+    J = kin.task_jacobian(q)           # 3x7 position task (use full=True for 6x7)
+    p = kin.ee_position_world(q, T_world_torso)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    'Adjoint',
+    'ArmKinematics',
+    'FKinSpace',
+    'JacobianBody',
+    'JacobianSpace',
+    'KinematicsError',
+    'MatrixExp3',
+    'MatrixExp6',
+    'TransInv',
+    'VecTose3',
+    'VecToso3',
+    'matrix_from_pose',
+    'pose_from_matrix',
+    'quaternion_from_matrix',
+    'space_to_point_jacobian',
+]
+
+_ZERO_ANGLE = 1e-12  # below this |theta| an exponential is the identity to double precision
+
+
+class KinematicsError(ValueError):
+    """A model or an argument that the kinematics cannot use; the message names the cause."""
+
+
+# --------------------------------------------------------------------------- Lie-group helpers
+def VecToso3(w: np.ndarray) -> np.ndarray:
+    """Skew-symmetric 3x3 matrix ``w^`` of a 3-vector (the hat map of eq. 1), ``w^ x = w x x``."""
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def MatrixExp3(w: np.ndarray, theta: float) -> np.ndarray:
+    """Rotation ``exp(w^ theta)`` about the unit axis ``w`` (Rodrigues' formula), 3x3."""
+    K = VecToso3(w)
+    return np.eye(3) + math.sin(theta) * K + (1.0 - math.cos(theta)) * (K @ K)
+
+
+def VecTose3(S: np.ndarray) -> np.ndarray:
+    """4x4 matrix ``xi^`` of a twist ``S = [w; v]`` (Modern Robotics order)."""
+    T = np.zeros((4, 4))
+    T[:3, :3] = VecToso3(S[:3])
+    T[:3, 3] = S[3:]
+    return T
+
+
+def MatrixExp6(S: np.ndarray, theta: float) -> np.ndarray:
+    """``exp(xi^ theta)`` for a unit screw ``S = [w; v]`` (|w| = 1, or w = 0 and |v| = 1), 4x4.
+
+    Closed form (Murray, Li & Sastry eq. 2.36; Modern Robotics eq. 3.88):
+    ``[[R, (I theta + (1 - cos) w^ + (theta - sin) w^2) v], [0, 1]]``.
+    """
+    S = np.asarray(S, dtype=float)
+    T = np.eye(4)
+    w, v = S[:3], S[3:]
+    if abs(theta) < _ZERO_ANGLE:
+        return T
+    if float(w @ w) < 1e-24:  # pure translation (prismatic)
+        T[:3, 3] = v * theta
+        return T
+    K = VecToso3(w)
+    K2 = K @ K
+    s, c = math.sin(theta), math.cos(theta)
+    T[:3, :3] = np.eye(3) + s * K + (1.0 - c) * K2
+    T[:3, 3] = (theta * np.eye(3) + (1.0 - c) * K + (theta - s) * K2) @ v
+    return T
+
+
+def TransInv(T: np.ndarray) -> np.ndarray:
+    """Inverse of a rigid transform ``[[R, p], [0, 1]]`` without a general matrix inverse."""
+    R, p = T[:3, :3], T[:3, 3]
+    Ti = np.eye(4)
+    Ti[:3, :3] = R.T
+    Ti[:3, 3] = -R.T @ p
+    return Ti
+
+
+def Adjoint(T: np.ndarray) -> np.ndarray:
+    """Adjoint ``Ad_T = [[R, 0], [p^ R, R]]`` (6x6) mapping twists ``[w; v]`` between frames.
+
+    This is the paper's ``Ad_(T)`` of eq. 4 written for Modern Robotics' ``[w; v]`` order (the
+    paper's ``[[R, p^ R], [0, R]]`` is the same map for ``[v; w]``).
+    """
+    R, p = T[:3, :3], T[:3, 3]
+    Ad = np.zeros((6, 6))
+    Ad[:3, :3] = R
+    Ad[3:, 3:] = R
+    Ad[3:, :3] = VecToso3(p) @ R
+    return Ad
+
+
+def FKinSpace(M: np.ndarray, Slist: np.ndarray, thetalist: Sequence[float]) -> np.ndarray:
+    """Forward kinematics, eq. 1: ``g_st(q) = exp(xi_1^ q_1) ... exp(xi_n^ q_n) g_st(0)``.
+
+    ``M`` is the home pose ``g_st(0)`` (eq. 2), ``Slist`` the 6xn screw axes in the space (base)
+    frame at q = 0 as columns ``[w; v]`` (eq. 3), ``thetalist`` the n joint values.
+    """
+    T = np.eye(4)
+    for i, theta in enumerate(thetalist):
+        T = T @ MatrixExp6(Slist[:, i], theta)
+    return T @ M
+
+
+def JacobianSpace(Slist: np.ndarray, thetalist: Sequence[float]) -> np.ndarray:
+    """Spatial Jacobian, eq. 4: column i is ``Ad(exp(xi_1^ q_1) ... exp(xi_{i-1}^ q_{i-1})) xi_i``.
+
+    Rows ``[w; v]`` in the base frame; ``J_s(q) qdot`` is the spatial twist of the end-effector.
+    """
+    Js = np.array(Slist, dtype=float, copy=True)
+    T = np.eye(4)
+    for i in range(1, len(thetalist)):
+        T = T @ MatrixExp6(Slist[:, i - 1], thetalist[i - 1])
+        Js[:, i] = Adjoint(T) @ Slist[:, i]
+    return Js
+
+
+def JacobianBody(Slist: np.ndarray, M: np.ndarray, thetalist: Sequence[float]) -> np.ndarray:
+    """Body Jacobian ``J_b = Ad(g_st(q)^-1) J_s`` (rows ``[w; v]`` in the end-effector frame)."""
+    return Adjoint(TransInv(FKinSpace(M, Slist, thetalist))) @ JacobianSpace(Slist, thetalist)
+
+
+def space_to_point_jacobian(Js: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """The one place where Modern Robotics' ``[w; v]`` becomes ROS's ``[linear; angular]``.
+
+    Given the spatial Jacobian ``Js`` (6xn, ``[w; v]``, base frame) and the end-effector point
+    ``p`` in the base frame, return the 6xn Jacobian of ``[p_dot; w]``: the linear velocity of the
+    point is ``v + w x p = v - p^ w``.
+    """
+    out = np.empty_like(Js)
+    out[:3] = Js[3:] - VecToso3(p) @ Js[:3]
+    out[3:] = Js[:3]
+    return out
+
+
+# --------------------------------------------------------------------------- pose conversions
+def matrix_from_pose(position: Sequence[float], quaternion_xyzw: Sequence[float]) -> np.ndarray:
+    """4x4 transform from a position and a quaternion ``(x, y, z, w)`` (geometry_msgs order).
+
+    The quaternion is normalised; a zero or non-finite one raises ``KinematicsError``.
+    """
+    x, y, z, w = (float(c) for c in quaternion_xyzw)
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if not math.isfinite(n) or n < 1e-9:
+        raise KinematicsError(f'quaternion {quaternion_xyzw!r} is not a rotation (norm {n})')
+    x, y, z, w = x / n, y / n, z / n, w / n
+    T = np.eye(4)
+    T[:3, :3] = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ]
+    T[:3, 3] = [float(c) for c in position]
+    if not np.all(np.isfinite(T[:3, 3])):
+        raise KinematicsError(f'position {position!r} is not finite')
+    return T
+
+
+def quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion ``(x, y, z, w)`` with w >= 0 of a 3x3 rotation (Shepperd's method)."""
+    m = R
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
+    elif m[1, 1] > m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
+        q = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
+    else:
+        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
+        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
+    quat = np.array(q)
+    quat /= np.linalg.norm(quat)
+    return -quat if quat[3] < 0 else quat
+
+
+def pose_from_matrix(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(position, quaternion_xyzw)`` of a 4x4 transform."""
+    return T[:3, 3].copy(), quaternion_from_matrix(T[:3, :3])
+
+
+# --------------------------------------------------------------------------- the arm model
+@dataclass(frozen=True)
+class JointLimits:
+    """Per-joint limits in chain order; ``inf`` where the URDF gives none (continuous joints)."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+
+
+class ArmKinematics:
+    """PoE model (eq. 1-4) of an n-joint revolute chain, everything in the base frame.
+
+    Build it with ``from_urdf`` or directly from ``Slist`` (6xn, ``[w; v]`` columns, eq. 3) and
+    ``M`` (4x4 home pose, eq. 2). ``q`` arguments are length-n sequences in ``joint_names`` order;
+    a wrong length or a non-finite value raises ``KinematicsError``.
+    """
+
+    def __init__(
+        self,
+        Slist: np.ndarray,
+        M: np.ndarray,
+        joint_names: Sequence[str],
+        limits: JointLimits,
+        *,
+        base_link: str = 'base',
+        ee_link: str = 'ee',
+    ) -> None:
+        Slist = np.array(Slist, dtype=float)
+        n = len(joint_names)
+        if Slist.shape != (6, n):
+            raise KinematicsError(f'Slist has shape {Slist.shape}, expected (6, {n})')
+        M = np.array(M, dtype=float)
+        if M.shape != (4, 4):
+            raise KinematicsError(f'M has shape {M.shape}, expected (4, 4)')
+        W = Slist[:3].T.copy()
+        norms = np.linalg.norm(W, axis=1)
+        if not np.allclose(norms, 1.0, atol=1e-9):
+            raise KinematicsError(
+                f'only revolute joints are supported (paper section 2.1): axis norms {norms}'
+            )
+        for name, arr in (
+            ('lower', limits.lower),
+            ('upper', limits.upper),
+            ('velocity', limits.velocity),
+        ):
+            if np.shape(arr) != (n,):
+                raise KinematicsError(f'{name} limits have shape {np.shape(arr)}, expected ({n},)')
+        self.Slist = Slist
+        self.M = M
+        self.joint_names = tuple(joint_names)
+        self.limits = limits
+        self.base_link = base_link
+        self.ee_link = ee_link
+        self.n = n
+        # A point on each axis: for S = [w; -w x p] the point w x v = p - (w.p) w is on the axis.
+        V = Slist[3:].T
+        P = np.cross(W, V)
+        # Precomputed for the fast path. exp(xi_i q) = I + sin(q) A_i + (1 - cos(q)) B_i with
+        # A_i = [[K, -K p], [0, 0]] and B_i = [[K^2, -K^2 p], [0, 0]] (Rodrigues; the translation
+        # (I - R) p of a rotation about an axis through p is linear in the same two factors).
+        K = np.array([VecToso3(w) for w in W])
+        K2 = K @ K
+        self._A = np.zeros((n, 4, 4))
+        self._A[:, :3, :3] = K
+        self._A[:, :3, 3] = -(K @ P[:, :, None])[:, :, 0]
+        self._B = np.zeros((n, 4, 4))
+        self._B[:, :3, :3] = K2
+        self._B[:, :3, 3] = -(K2 @ P[:, :, None])[:, :, 0]
+        self._I4 = np.eye(4)
+        # Axis (w, 0) and point (p, 1) of every joint in homogeneous coordinates, as columns.
+        self._WP4 = np.zeros((n, 4, 2))
+        self._WP4[:, :3, 0] = W
+        self._WP4[:, :3, 1] = P
+        self._WP4[:, 3, 1] = 1.0
+        # Levi-Civita symbol as a 3x9 matrix: (b @ _EPS).reshape(3, 3) @ a = a x b.
+        eps = np.zeros((3, 3, 3))
+        eps[0, 1, 2] = eps[1, 2, 0] = eps[2, 0, 1] = 1.0
+        eps[0, 2, 1] = eps[2, 1, 0] = eps[1, 0, 2] = -1.0
+        self._EPS = eps.transpose(2, 0, 1).reshape(3, 9)
+        # Scan buffers: index 0 is the identity, index i the product of the first i exponentials.
+        self._scan = [np.zeros((n + 1, 4, 4)) for _ in range(2)]
+        for buf in self._scan:
+            buf[0] = np.eye(4)
+        self._s = np.empty((n, 1, 1))
+        self._c = np.empty((n, 1, 1))
+        self._tmp = np.empty((n, 4, 4))
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | Path,
+        base_link: str,
+        ee_link: str,
+        joint_names: Sequence[str] | None = None,
+    ) -> ArmKinematics:
+        """PoE model of the chain ``base_link -> ee_link`` of a URDF file (yourdfpy).
+
+        Fixed joints inside the chain are folded in; every other joint must be revolute or
+        continuous. If ``joint_names`` is given it must equal the chain's movable joints in order
+        (proximal to distal), else ``KinematicsError`` names the difference.
+        """
+        import yourdfpy  # imported here: only model construction needs it
+
+        path = Path(path)
+        if not path.is_file():
+            raise KinematicsError(f'URDF {path} does not exist')
+        urdf = yourdfpy.URDF.load(
+            str(path), build_scene_graph=False, load_meshes=False, build_collision_scene_graph=False
+        )
+        return cls.from_yourdfpy(urdf, base_link, ee_link, joint_names)
+
+    @classmethod
+    def from_yourdfpy(
+        cls, urdf, base_link: str, ee_link: str, joint_names: Sequence[str] | None = None
+    ) -> ArmKinematics:
+        """Same as ``from_urdf`` for an already loaded ``yourdfpy.URDF``."""
+        links = {link.name for link in urdf.robot.links}
+        for role, name in (('base_link', base_link), ('ee_link', ee_link)):
+            if name not in links:
+                raise KinematicsError(f'{role} {name!r} is not a link of robot {urdf.robot.name!r}')
+        parent_joint = {j.child: j for j in urdf.robot.joints}
+        chain = []
+        link = ee_link
+        while link != base_link:
+            if link not in parent_joint:
+                raise KinematicsError(f'{ee_link!r} is not below {base_link!r} in the URDF tree')
+            joint = parent_joint[link]
+            chain.append(joint)
+            link = joint.parent
+        chain.reverse()
+
+        T = np.eye(4)
+        screws, names, lower, upper, vel = [], [], [], [], []
+        for joint in chain:
+            T = T @ (np.eye(4) if joint.origin is None else np.asarray(joint.origin, float))
+            if joint.type == 'fixed':
+                continue
+            if joint.type not in ('revolute', 'continuous'):
+                raise KinematicsError(
+                    f'joint {joint.name!r} is {joint.type}; only revolute joints are supported'
+                )
+            if joint.mimic is not None:
+                raise KinematicsError(f'joint {joint.name!r} mimics another joint; unsupported')
+            axis = np.array([1.0, 0.0, 0.0] if joint.axis is None else joint.axis, float)
+            axis /= np.linalg.norm(axis)
+            w = T[:3, :3] @ axis
+            p = T[:3, 3]
+            screws.append(np.concatenate([w, -np.cross(w, p)]))  # eq. 3, [w; v] order
+            names.append(joint.name)
+            lim = joint.limit
+            if joint.type == 'continuous' or lim is None:
+                lower.append(-math.inf)
+                upper.append(math.inf)
+            else:
+                lower.append(float(lim.lower))
+                upper.append(float(lim.upper))
+            v = None if lim is None else lim.velocity
+            vel.append(math.inf if v is None or v <= 0 else float(v))
+        if joint_names is not None and tuple(joint_names) != tuple(names):
+            raise KinematicsError(
+                f'joint_names {list(joint_names)} do not match the movable joints of the chain '
+                f'{base_link} -> {ee_link}: {names}'
+            )
+        if not names:
+            raise KinematicsError(f'chain {base_link} -> {ee_link} has no movable joint')
+        limits = JointLimits(np.array(lower), np.array(upper), np.array(vel))
+        return cls(np.array(screws).T, T, names, limits, base_link=base_link, ee_link=ee_link)
+
+    # ------------------------------------------------------------------ checks
+    def check_q(self, q: Sequence[float]) -> np.ndarray:
+        """``q`` as a float array of length n; a wrong length or NaN/inf raises."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.n,):
+            raise KinematicsError(
+                f'q has shape {q.shape}, expected ({self.n},) for {list(self.joint_names)}'
+            )
+        if not np.all(np.isfinite(q)):
+            raise KinematicsError(f'q is not finite: {q}')
+        return q
+
+    # ------------------------------------------------------------------ fast path
+    def _prefixes(self, q: np.ndarray) -> np.ndarray:
+        """Return P with ``P[i] = exp(xi_1^ q_1) ... exp(xi_i^ q_i)`` for i = 0..n (P[0] = I).
+
+        The exponentials are built in one batched Rodrigues expression and multiplied with a
+        log-depth (Hillis-Steele) scan: 3 batched products for n <= 7 instead of n sequential
+        ones. The returned array is an internal buffer (this object is not thread-safe).
+        """
+        n = self.n
+        G, B = self._scan
+        np.sin(q, out=self._s[:, 0, 0])
+        np.cos(q, out=self._c[:, 0, 0])
+        np.subtract(1.0, self._c, out=self._c)
+        g = G[1:]
+        np.multiply(self._s, self._A, out=g)
+        np.multiply(self._c, self._B, out=self._tmp)
+        g += self._tmp
+        g += self._I4
+        src, dst = G, B
+        step = 1
+        while step <= n:
+            dst[: step + 1] = src[: step + 1]
+            np.matmul(src[:-step], src[step:], out=dst[step:])
+            src, dst = dst, src  # the exponentials in G are not needed after the first step
+            step *= 2
+        return src
+
+    def _frames(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(g_st(q), axes 3xn, points 3xn)``: each joint axis and a point on it, moved by the
+        joints before it (the columns of eq. 4 before the cross product)."""
+        pre = self._prefixes(q)
+        T = pre[self.n] @ self.M
+        WP = pre[: self.n] @ self._WP4  # (n,4,2)
+        return T, WP[:, :3, 0], WP[:, :3, 1]
+
+    def _cross(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Row-wise ``a x b`` of two (n,3) arrays as a 3xn array (one skew build, one matmul)."""
+        S = (b @ self._EPS).reshape(self.n, 3, 3)  # S[i] = -skew(b_i)
+        return (S @ a[:, :, None])[:, :, 0].T  # -skew(b) a = -(b x a) = a x b
+
+    def fk_and_jacobian(
+        self, q: Sequence[float], *, check: bool = True
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(g_st(q), J_s(q))``: eq. 1 and eq. 4 in one pass (4x4 and 6xn, ``[w; v]`` rows)."""
+        q = self.check_q(q) if check else q
+        T, w, p = self._frames(q)
+        J = np.empty((6, self.n))
+        J[:3] = w.T
+        J[3:] = self._cross(p, w)  # v_i = -w_i x p_i = p_i x w_i (eq. 3 after the adjoint)
+        return T, J
+
+    def fk_and_task_jacobian(
+        self, q: Sequence[float], *, full: bool = False, check: bool = True
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(g_st(q), J_task)`` with ``J_task`` the 3xn position (or 6xn ``[p_dot; w]``) task
+        Jacobian in the base frame: column i is ``w_i x (p_ee - p_i)`` over ``w_i``."""
+        q = self.check_q(q) if check else q
+        T, w, p = self._frames(q)
+        Jp = self._cross(w, T[:3, 3] - p)
+        if not full:
+            return T, Jp
+        return T, np.vstack([Jp, w.T])
+
+    # ------------------------------------------------------------------ convenience API
+    def fk(self, q: Sequence[float]) -> np.ndarray:
+        """End-effector pose in the base frame, eq. 1 (4x4)."""
+        q = self.check_q(q)
+        return self._prefixes(q)[self.n] @ self.M
+
+    def jacobian_space(self, q: Sequence[float]) -> np.ndarray:
+        """Spatial Jacobian, eq. 4 (6xn, ``[w; v]``, base frame)."""
+        return self.fk_and_jacobian(q)[1]
+
+    def jacobian_body(self, q: Sequence[float]) -> np.ndarray:
+        """Body Jacobian (6xn, ``[w; v]``, end-effector frame)."""
+        T, Js = self.fk_and_jacobian(q)
+        return Adjoint(TransInv(T)) @ Js
+
+    def task_jacobian(self, q: Sequence[float], *, full: bool = False) -> np.ndarray:
+        """Position task Jacobian 3xn (``full``: 6xn ``[p_dot; w]``), base frame."""
+        return self.fk_and_task_jacobian(q, full=full)[1]
+
+    def fk_world(self, q: Sequence[float], T_world_base: np.ndarray) -> np.ndarray:
+        """End-effector pose in the world given the measured base (torso) pose."""
+        return np.asarray(T_world_base, float) @ self.fk(q)
+
+    def ee_position_world(self, q: Sequence[float], T_world_base: np.ndarray) -> np.ndarray:
+        """End-effector position in the world (3,) from the torso pose and FK."""
+        T = self.fk(q)
+        Tb = np.asarray(T_world_base, float)
+        return Tb[:3, :3] @ T[:3, 3] + Tb[:3, 3]
+
+    def jacobian_world(self, q: Sequence[float], T_world_base: np.ndarray) -> np.ndarray:
+        """Spatial Jacobian expressed in the world frame (6xn, ``[w; v]``), torso held still."""
+        return Adjoint(np.asarray(T_world_base, float)) @ self.jacobian_space(q)
