@@ -98,12 +98,12 @@ def build_engine(cfg: dict, conjunction: str):
             )
         )
     rules = []
-    for l, row in enumerate(cfg['rules']):  # rows = s_dot sets, columns = s sets (Table 1)
+    for ell, row in enumerate(cfg['rules']):  # rows = s_dot sets, columns = s sets (Table 1)
         for j, out_set in enumerate(row):
             for axis in ('x', 'z'):
                 rules.append(
                     fl.Rule.create(
-                        f'if s_{axis} is {names[j]} and s_dot is {names[l]} '
+                        f'if s_{axis} is {names[j]} and s_dot is {names[ell]} '
                         f'then kp_{axis} is {out_set} and ki_{axis} is {out_set}'
                     )
                 )

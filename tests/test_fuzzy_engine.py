@@ -54,11 +54,11 @@ def test_table1_orientation_rows_are_s_dot_columns_are_s():
     sx = sched.x.s.peaks
     sd = sched.x.s_dot.peaks
     kp = dict(zip(SET_NAMES, cfg['outputs']['kp_x'], strict=True))
-    for l, row in enumerate(cfg['rules']):
+    for ell, row in enumerate(cfg['rules']):
         for j, out_set in enumerate(row):
-            inf = sched.x.evaluate(sx[j], sd[l])
+            inf = sched.x.evaluate(sx[j], sd[ell])
             assert inf.outputs[0] == pytest.approx(kp[out_set])
-            assert inf.rule_strength[j * 5 + l] == pytest.approx(1.0)
+            assert inf.rule_strength[j * 5 + ell] == pytest.approx(1.0)
             assert sum(inf.rule_strength) == pytest.approx(1.0)
 
 
@@ -73,9 +73,9 @@ def test_coa_by_hand_for_four_firing_rules():
         eng = FuzzyEngine(var, var, rules, {'y': singletons}, conj)
         num = den = 0.0
         for j, a in ((1, 0.75), (2, 0.25)):
-            for l, b in ((2, 0.5), (3, 0.5)):
+            for ell, b in ((2, 0.5), (3, 0.5)):
                 w = tnorm(a, b)
-                num += w * singletons[(l + j) % 5]
+                num += w * singletons[(ell + j) % 5]
                 den += w
         assert eng.outputs(s, s_dot)[0] == pytest.approx(num / den, abs=1e-15)
         inf = eng.evaluate(s, s_dot)

@@ -1,4 +1,4 @@
-"""Two-input fuzzy inference with singleton outputs: the gain scheduler of the Fuzzy-PI, eqs. (9)-(13).
+"""Two-input fuzzy inference with singleton outputs: the Fuzzy-PI gain scheduler, eqs. (9)-(13).
 
 ROS-free and allocation-light: one evaluation is a handful of scalar float operations on
 breakpoints computed once at construction (numpy's per-call overhead would dominate here).
@@ -32,6 +32,7 @@ of ``config/fuzzy_rules.yaml`` and raises ``FuzzyConfigError`` naming the offend
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -62,7 +63,7 @@ class FuzzyVariable:
             raise FuzzyConfigError(f'{self.name}: needs {N_SETS} peaks, got {len(peaks)}')
         if not all(math.isfinite(p) for p in peaks):
             raise FuzzyConfigError(f'{self.name}: peaks must be finite, got {peaks}')
-        if any(b <= a for a, b in zip(peaks, peaks[1:], strict=False)):
+        if any(b <= a for a, b in itertools.pairwise(peaks)):
             raise FuzzyConfigError(
                 f'{self.name}: universe empty or inverted, peaks must increase: {peaks}'
             )
@@ -184,7 +185,7 @@ class FuzzyEngine:
             self.singletons[name] = vals
             # Flattened [j * 5 + l]: the consequent singleton of rule (s set j, s-dot set l).
             tables.append(
-                tuple(vals[self.rule_index[l][j]] for j in range(N_SETS) for l in range(N_SETS))
+                tuple(vals[self.rule_index[ell][j]] for j in range(N_SETS) for ell in range(N_SETS))
             )
         self._tables = tuple(tables)
         self._product = conjunction == 'product'
@@ -195,11 +196,11 @@ class FuzzyEngine:
 
     def _weights(self, s: float, s_dot: float) -> tuple[int, float, float, float, float]:
         j, a0, a1 = self.s.fire(s)
-        l, b0, b1 = self.s_dot.fire(s_dot)
+        ell, b0, b1 = self.s_dot.fire(s_dot)
         if self._product:
-            return j * N_SETS + l, a0 * b0, a0 * b1, a1 * b0, a1 * b1
+            return j * N_SETS + ell, a0 * b0, a0 * b1, a1 * b0, a1 * b1
         return (
-            j * N_SETS + l,
+            j * N_SETS + ell,
             a0 if a0 < b0 else b0,
             a0 if a0 < b1 else b1,
             a1 if a1 < b0 else b0,
