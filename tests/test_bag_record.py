@@ -111,8 +111,8 @@ def test_sigkill_keeps_closed_chunks_and_recover_rebuilds_the_bag(tmp_path):
     try:
         with recorder(out, 'chunk_size:=16384', 'flush_period:=0.5') as rec:
             mcap_file = out / 'kill.mcap'
-            wait_until(lambda: mcap_file.exists() and mcap_file.stat().st_size > 200_000,
-                       60, 'the recorder to write 200 kB')  # fmt: skip
+            wait_until(lambda: mcap_file.exists() and mcap_file.stat().st_size > 1_000_000,
+                       60, 'the recorder to write 1 MB')  # fmt: skip
             os.killpg(rec.proc.pid, signal.SIGKILL)
             rec.proc.wait(10)
     finally:
@@ -135,6 +135,7 @@ def test_sigkill_keeps_closed_chunks_and_recover_rebuilds_the_bag(tmp_path):
             # What survived is exactly the first n published messages of the topic.
             want = [payloads.build(topic, k, k * 4_000_000) for k in range(1, len(got) + 1)]
             assert [m.data for m in got] == want, topic
+        print(proc.stdout)
         print(f'SIGKILL at {size} B: recovered {bag.message_count} messages, '
               f'{len(got)} per topic')  # fmt: skip
     with RosbagsReader(out) as rb:

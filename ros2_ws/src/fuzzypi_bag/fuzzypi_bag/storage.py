@@ -79,12 +79,24 @@ class BagWriter:
     >>> w.write(ch, log_time_ns, publish_time_ns, cdr_bytes); w.close()
     """
 
-    def __init__(self, folder: Path, options: WriterOptions = WriterOptions()) -> None:
+    def __init__(
+        self,
+        folder: Path,
+        options: WriterOptions = WriterOptions(),
+        *,
+        file_name: str | None = None,
+    ) -> None:
         self.folder = Path(folder)
-        if self.folder.exists():
-            raise ConfigError(f'{self.folder} exists already, not overwriting.')
-        self.folder.mkdir(parents=True)
-        self.mcap_path = self.folder / f'{self.folder.name}.mcap'
+        if file_name is None:
+            if self.folder.exists():
+                raise ConfigError(f'{self.folder} exists already, not overwriting.')
+            self.folder.mkdir(parents=True)
+            file_name = f'{self.folder.name}.mcap'
+        else:  # a named file in a folder that may exist (bag_recover in place)
+            self.folder.mkdir(parents=True, exist_ok=True)
+        self.mcap_path = self.folder / file_name
+        if self.mcap_path.exists():
+            raise ConfigError(f'{self.mcap_path} exists already, not overwriting.')
         self._stream = _WriteThrough(self.mcap_path)
         self._writer = Writer(
             self._stream,

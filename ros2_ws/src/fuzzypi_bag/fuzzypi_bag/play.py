@@ -1,0 +1,164 @@
+"""bag_play: publish a bag's serialized messages with their original timing.
+
+    bag_play BAG [--ros-args -p rate:=2.0 -p topics:="['/a']" -r /a:=/b ...]
+
+Parameters (see config/bag.yaml): ``bag`` (or the first plain argument), ``rate`` (time
+factor, 2.0 = twice as fast), ``start_offset`` [s into the bag], ``topics`` (empty: all),
+``loop``, ``publish_clock`` (publish ``/clock`` = the bag time of each message before it, and
+skip a recorded /clock), ``wait_for_subscribers`` (start when every publisher has that many
+subscriptions, at most ``wait_timeout`` s). Remap topics with ROS remapping (``-r from:=to``).
+Each publisher takes the reliability, durability and depth recorded for its topic.
+Refuses foreign, damaged and unindexed files and types not installed here: one-line error,
+exit code 1.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+
+import rclpy
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
+from rosgraph_msgs.msg import Clock
+
+from .errors import BagError, ConfigError, DefinitionError, UnknownTypeError
+from .qos import publisher_qos
+from .reader import BagReader
+from .record import CLOCK_TOPIC, message_class
+
+SPIN_S = 0.0003  # busy-wait this close to a deadline: time.sleep overshoots ~0.1 ms
+
+
+def sleep_until(target: float, stop: list[bool]) -> None:
+    """Sleep until ``time.monotonic() >= target`` (or a stop is asked for)."""
+    while not stop:
+        left = target - time.monotonic()
+        if left <= 0:
+            return
+        if left > SPIN_S:
+            time.sleep(min(left - SPIN_S, 0.1))
+
+
+class Player(Node):
+    """Opens the bag, creates one publisher per played topic, then :meth:`play` does the rest."""
+
+    def __init__(self, bag_arg: str | None) -> None:
+        super().__init__('bag_play')
+        path = self.declare_parameter('bag', '').value or bag_arg
+        self.rate = self.declare_parameter('rate', 1.0).value
+        self.offset = self.declare_parameter('start_offset', 0.0).value
+        wanted = self.declare_parameter('topics', Parameter.Type.STRING_ARRAY).value or []
+        self.loop = self.declare_parameter('loop', False).value
+        self.publish_clock = self.declare_parameter('publish_clock', False).value
+        self.wait_subs = self.declare_parameter('wait_for_subscribers', 0).value
+        self.wait_timeout = self.declare_parameter('wait_timeout', 10.0).value
+        if not path:
+            raise ConfigError('no bag given (argument or parameter bag).')
+        if not self.rate > 0:
+            raise ConfigError(f'rate must be positive, not {self.rate}.')
+        if self.offset < 0:
+            raise ConfigError(f'start_offset must not be negative, not {self.offset}.')
+        self.bag = BagReader(path)
+        missing = [t for t in wanted if t not in self.bag.topics]
+        if missing:
+            raise ConfigError(f'{path}: no topic(s) {missing} in the bag.')
+        names = wanted or sorted(self.bag.topics)
+        if self.publish_clock:
+            names = [t for t in names if t != CLOCK_TOPIC]
+        self.played = names
+        self.pubs = {}
+        for topic in names:
+            info = self.bag.topics[topic]
+            try:
+                cls = message_class(info.msgtype)
+            except DefinitionError:
+                raise UnknownTypeError(
+                    f'{path}: topic {topic} has type {info.msgtype!r}, which is not installed '
+                    'here; cannot publish it (select other topics with -p topics:=...).'
+                ) from None
+            self.pubs[topic] = self.create_publisher(cls, topic, publisher_qos(info.qos_profiles))
+        self.clock_pub = None
+        if self.publish_clock:
+            qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+            self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, qos)
+        self.published = dict.fromkeys(names, 0)
+
+    def wait_for_subscribers(self, stop: list[bool]) -> None:
+        if self.wait_subs <= 0:
+            return
+        pubs = list(self.pubs.values()) + ([self.clock_pub] if self.clock_pub else [])
+        deadline = time.monotonic() + self.wait_timeout
+        while not stop and time.monotonic() < deadline:
+            if all(p.get_subscription_count() >= self.wait_subs for p in pubs):
+                time.sleep(0.2)  # let the readers finish their side of the match
+                return
+            time.sleep(0.02)
+        self.get_logger().warn(f'starting without {self.wait_subs} subscriber(s) on every topic')
+
+    def play_once(self, stop: list[bool]) -> None:
+        start_ns = self.bag.start_ns + round(self.offset * 1e9)
+        clock_ns = -1
+        t0 = None
+        for m in self.bag.raw(self.played, start_ns=start_ns):
+            if stop:
+                return
+            if t0 is None:
+                t0 = time.monotonic() - (m.log_time - start_ns) / 1e9 / self.rate
+            sleep_until(t0 + (m.log_time - start_ns) / 1e9 / self.rate, stop)
+            if self.clock_pub is not None and m.log_time > clock_ns:
+                clock_ns = m.log_time
+                msg = Clock()
+                msg.clock.sec, msg.clock.nanosec = divmod(clock_ns, 1_000_000_000)
+                self.clock_pub.publish(msg)
+            self.pubs[m.topic].publish(m.data)
+            self.published[m.topic] += 1
+
+    def play(self, stop: list[bool]) -> None:
+        self.wait_for_subscribers(stop)
+        self.get_logger().info(
+            f'playing {self.bag.mcap_path.name}: {len(self.played)} topics, rate {self.rate}'
+            f'{", loop" if self.loop else ""}{", /clock from bag time" if self.clock_pub else ""}'
+        )
+        while not stop:
+            self.play_once(stop)
+            if not self.loop:
+                break
+        for pub in self.pubs.values():
+            pub.wait_for_all_acked(Duration(seconds=2.0))
+        total = sum(self.published.values())
+        self.get_logger().info(
+            f'published {total} messages: '
+            + ', '.join(f'{t}={n}' for t, n in sorted(self.published.items()))
+        )
+
+
+def main(args: list[str] | None = None) -> int:
+    stop: list[bool] = []
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, lambda *_: stop.append(True))
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(True))
+    plain = remove_ros_args(args if args is not None else sys.argv)[1:]
+    node = None
+    code = 0
+    try:
+        node = Player(plain[0] if plain else None)
+        node.play(stop)
+    except BagError as exc:
+        print(f'bag_play: error: {exc}', file=sys.stderr)
+        code = 1
+    finally:
+        if node is not None:
+            node.bag.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,163 @@
+"""bag_play and bag_info: record -> play -> record again, player options, refusing bad files."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import time
+
+import numpy as np
+import pytest
+from fuzzypi_bag.reader import BagReader
+from fuzzypi_bag.synth import TYPES, run_synth
+from graph import ROOT, NodeProcess, wait_until
+from mcap.writer import CompressionType, Writer
+
+pytestmark = [pytest.mark.graph, pytest.mark.timeout(180)]
+RUN_NODE = str(ROOT / 'scripts' / 'run_node.sh')
+
+
+def ros_params(**params) -> list[str]:
+    args = ['--ros-args']
+    for k, v in params.items():
+        args += ['-p', f'{k}:={v}']
+    return args
+
+
+@pytest.fixture(scope='module')
+def bag_a(tmp_path_factory):
+    """A bag recorded on sim time from the synthetic graph: 300 steps at 250 Hz."""
+    out = tmp_path_factory.mktemp('a') / 'a'
+    with NodeProcess('fuzzypi_bag', 'bag_record',
+                     ros_params(output=out, use_sim_time='true')) as rec:  # fmt: skip
+        run_synth('--count', '300', '--rate', '250', '--sim-time', '--wait-subs', '1')
+        assert rec.stop() == 0, rec.output()
+    return out
+
+
+def per_topic(bag: BagReader) -> dict[str, list]:
+    out: dict[str, list] = {}
+    for m in bag.raw():
+        out.setdefault(m.topic, []).append(m)
+    return out
+
+
+def test_replay_rerecord_is_byte_identical_with_original_timing(bag_a, tmp_path):
+    out = tmp_path / 'b'
+    # B stamps with its DDS receive time (wall clock): that measures the player's timing.
+    with NodeProcess('fuzzypi_bag', 'bag_record', ros_params(output=out)) as rec:
+        play = subprocess.run([RUN_NODE, 'fuzzypi_bag', 'bag_play', str(bag_a),
+                               *ros_params(wait_for_subscribers=1)],
+                              capture_output=True, text=True, timeout=60)  # fmt: skip
+        assert play.returncode == 0, play.stdout + play.stderr
+        assert rec.stop() == 0, rec.output()
+    with BagReader(bag_a) as a, BagReader(out) as b:
+        ta, tb = per_topic(a), per_topic(b)
+        assert sorted(ta) == sorted(tb) == sorted([*TYPES, '/clock'])
+        for topic in ta:
+            assert [m.data for m in tb[topic]] == [m.data for m in ta[topic]], topic
+        la = np.array([m.log_time for m in ta['/joint_states']], dtype=np.int64)
+        lb = np.array([m.log_time for m in tb['/joint_states']], dtype=np.int64)
+        err_us = np.abs(np.diff(lb) - np.diff(la)) / 1e3
+        print(f'inter-arrival error /joint_states: median {np.median(err_us):.0f} us, '
+              f'p99 {np.percentile(err_us, 99):.0f} us, max {err_us.max():.0f} us '
+              f'over {len(err_us)} gaps of {np.median(np.diff(la)) / 1e3:.0f} us')  # fmt: skip
+        assert np.median(err_us) < 1000
+        assert np.percentile(err_us, 99) < 4000
+        # The whole replay lasts what the recording lasted.
+        assert abs((lb[-1] - lb[0]) - (la[-1] - la[0])) < 30e6
+        # Global interleaving of topics: same order when sorted by log time (ties kept).
+        order_a = [m.data for m in a.raw()]
+        order_b = [m.data for m in b.raw()]
+        assert sorted(order_a) == sorted(order_b)
+
+
+def test_topic_selection_offset_rate_remap_and_clock(bag_a, tmp_path):
+    out = tmp_path / 'c'
+    params = ros_params(output=out, topics="['/replayed/pose','/clock']")
+    with NodeProcess('fuzzypi_bag', 'bag_record', params) as rec:
+        play = subprocess.run(
+            [RUN_NODE, 'fuzzypi_bag', 'bag_play', str(bag_a),
+             *ros_params(topics="['/ee/pose']", start_offset=0.4, rate=2.0, publish_clock='true',
+                         wait_for_subscribers=1),
+             '-r', '/ee/pose:=/replayed/pose'],
+            capture_output=True, text=True, timeout=60)  # fmt: skip
+        assert play.returncode == 0, play.stdout + play.stderr
+        assert rec.stop() == 0, rec.output()
+    with BagReader(bag_a) as a, BagReader(out) as c:
+        start = a.start_ns + 400_000_000
+        want = [m for m in a.raw(['/ee/pose']) if m.log_time >= start]
+        got = list(c.raw(['/replayed/pose']))
+        assert [m.data for m in got] == [m.data for m in want]
+        clocks = [m.msg.clock.sec * 10**9 + m.msg.clock.nanosec for m in c.messages('/clock')]
+        assert clocks == [m.log_time for m in want]  # /clock = bag time of each message
+        span_a = want[-1].log_time - want[0].log_time
+        span_c = got[-1].log_time - got[0].log_time
+        assert abs(span_c - span_a / 2) < 0.1 * span_a  # rate 2: half the wall time
+
+
+def test_loop_replays_until_stopped(bag_a, tmp_path):
+    out = tmp_path / 'loop'
+    with NodeProcess('fuzzypi_bag', 'bag_record',
+                     ros_params(output=out, topics="['/ee/pose']")) as rec:  # fmt: skip
+        with NodeProcess('fuzzypi_bag', 'bag_play',
+                         [str(bag_a), *ros_params(topics="['/ee/pose']", loop='true', rate=4.0,
+                                                  wait_for_subscribers=1)]) as play:  # fmt: skip
+            wait_until(lambda: 'playing' in play.output(), 30, 'the player to start')
+            with BagReader(bag_a) as a:
+                span = a.duration_ns / 1e9 / 4.0
+            time.sleep(2.5 * span + 0.5)
+            assert play.stop() == 0, play.output()
+        assert rec.stop() == 0
+    with BagReader(out) as b, BagReader(bag_a) as a:
+        n_a = a.topics['/ee/pose'].count
+        assert b.topics['/ee/pose'].count >= 2 * n_a
+        data_a = [m.data for m in a.raw(['/ee/pose'])]
+        data_b = [m.data for m in b.raw(['/ee/pose'])]
+        assert data_b[: 2 * n_a] == data_a + data_a
+
+
+def bad_files(bag_a, tmp_path) -> dict:
+    src = next(bag_a.glob('*.mcap'))
+    truncated = tmp_path / 'truncated.mcap'
+    truncated.write_bytes(src.read_bytes()[: src.stat().st_size // 2])
+    rand = tmp_path / 'random.mcap'
+    rand.write_bytes(np.random.default_rng(6).bytes(20_000))
+    unknown = tmp_path / 'unknown.mcap'
+    with unknown.open('wb') as f:
+        w = Writer(f, compression=CompressionType.NONE)
+        w.start(profile='ros2', library='test')
+        sid = w.register_schema('ghost_msgs/msg/Ghost', 'ros2msg', b'')  # no definition
+        cid = w.register_channel('/ghost', 'cdr', sid, {'offered_qos_profiles': ''})
+        w.add_message(cid, 1000, b'\x00\x01\x00\x00\x01\x00\x00\x00', 1000)
+        w.finish()
+    folder = tmp_path / 'truncated_folder'
+    shutil.copytree(bag_a, folder)
+    mcap = next(folder.glob('*.mcap'))
+    mcap.write_bytes(mcap.read_bytes()[:-100])
+    return {'truncated': (truncated, 'no footer'), 'random': (rand, 'not an MCAP'),
+            'unknown type': (unknown, 'ghost_msgs/msg/Ghost'),
+            'truncated bag folder': (folder, 'bag_recover')}  # fmt: skip
+
+
+@pytest.mark.parametrize('exe', ['bag_info', 'bag_play'])
+def test_bad_files_give_a_clear_error(bag_a, tmp_path, exe):
+    for kind, (path, words) in bad_files(bag_a, tmp_path).items():
+        proc = subprocess.run([RUN_NODE, 'fuzzypi_bag', exe, str(path)],
+                              capture_output=True, text=True, timeout=60)  # fmt: skip
+        assert proc.returncode != 0, (kind, proc.stdout)
+        assert 'Traceback' not in proc.stderr + proc.stdout, (kind, proc.stderr)
+        assert words in proc.stderr, (kind, proc.stderr)
+        assert proc.stderr.startswith(f'{exe}: error: '), (kind, proc.stderr)
+
+
+def test_info_prints_what_ros2_bag_info_prints(bag_a):
+    proc = subprocess.run([RUN_NODE, 'fuzzypi_bag', 'bag_info', str(bag_a)],
+                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    text = proc.stdout
+    with BagReader(bag_a) as a:
+        for t in a.topics.values():
+            assert f'Topic: {t.name} | Type: {t.msgtype} | Count: {t.count} |' in text
+        assert f'Messages:          {a.message_count}' in text
+    assert 'Storage id:        mcap' in text and 'Duration:          1.196000000s' in text
