@@ -1,0 +1,472 @@
+"""End-effector position controllers: the paper's PI (eq. 8) and the adaptive Fuzzy-PI (eqs. 9-15).
+
+ROS-free: ``fuzzy_pi_node`` and the in-process batch runner drive the same object, so both get
+the same numbers.
+
+API
+---
+``config = config_from_parameters(params)``: ``params`` is the flat mapping of fuzzy_pi_node's ROS
+parameters (``config/fuzzy_pi.yaml``; ``rules_path`` and ``trajectory_path`` are read from
+files, relative paths against ``FUZZYPI_ROOT``). Raises ``ControllerConfigError`` naming the key.
+
+``ctrl = EndEffectorController(config)``;
+``out = ctrl.update(stamp_s, ee_position_world (3,), momentum_world (3,)) -> ControlOutput``:
+
+* ``stamp_s`` is the control step's sim time [s]; dt comes from successive stamps, never from a
+  clock. The first accepted step starts the desired trajectory at the measured position
+  (trajectory time 0) with dt = 0 and a zero integral.
+* A stamp equal to the last one recomputes that step from the state before it: the same inputs
+  give exactly the same output, and the state is not advanced twice (lockstep resends).
+* An older stamp (``Status.REJECTED_OLD``) or a non-finite input (``Status.REJECTED_NONFINITE``)
+  leaves the state untouched, counts in ``ctrl.rejected`` and returns a zero-velocity command.
+* ``out.velocity`` (numpy (3,), m/s, world frame) is the Cartesian velocity command;
+  ``out.axes`` holds, per axis x/y/z, what ``fuzzypi_msgs/FuzzyPIAxis`` carries.
+
+One step (per axis i; X and Z take Kp, Ki from the fuzzy engine in ``fuzzy_pi`` mode, Y keeps
+its fixed gains as in the paper):
+
+    e_i = p_d,i - p_i                          (desired minus measured)
+    I_i = I_i(prev) + e_i * dt                 (rectangle rule, eq. 8's integral)
+    u_i = Kp_i * e_i + Ki_i * I_i (+ v_d,i)     (eq. 8 / eq. 13; feed-forward optional, off = paper)
+    u   = u * min(1, speed_limit / |u|)        (Cartesian speed limit, direction kept)
+
+Anti-windup (``anti_windup``): ``clamping`` holds an axis's integral in a step where the limit
+clips and its error would drive the command further out (conditional integration);
+``back_calculation`` bleeds the integral by ``back_calculation_gain * (u_sat - u) / Ki`` per
+second; ``none``. ``integral_limit`` (> 0) additionally bounds |I_i| [m*s].
+
+Fuzzy inputs (see ``config/fuzzy_rules.yaml``): s per axis is the position error (``error``),
+its change per step (``error_change``) or eq. (14) literally (``position_change``); s-dot is the
+change per step of the torso angular momentum about world Y, eq. (15) (``momentum_change``),
+that change divided by dt (``momentum_rate``) or the momentum itself (``momentum``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from enum import Enum, IntEnum
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+import yaml
+
+from fuzzypi_control.fuzzy import SET_NAMES, FuzzyConfigError, GainScheduler, scheduler_from_dict
+from fuzzypi_control.trajectory import MinimumJerkTrajectory, TrajectoryError, trajectory_from_dict
+
+Vec3 = tuple[float, float, float]
+AXES = ('x', 'y', 'z')
+MOMENTUM_AXIS = 1  # world Y: the pitch axis of eq. (15)
+_ZERO5 = (0.0,) * 5
+_ZERO25 = (0.0,) * 25
+
+
+class ControllerConfigError(ValueError):
+    """A controller parameter that cannot be used; the message starts with its key."""
+
+
+class Mode(str, Enum):
+    PI = 'pi'
+    FUZZY_PI = 'fuzzy_pi'
+
+
+class AntiWindup(str, Enum):
+    NONE = 'none'
+    CLAMPING = 'clamping'
+    BACK_CALCULATION = 'back_calculation'
+
+
+class ErrorSignal(str, Enum):
+    ERROR = 'error'
+    ERROR_CHANGE = 'error_change'
+    POSITION_CHANGE = 'position_change'
+
+
+class MomentumSignal(str, Enum):
+    MOMENTUM_CHANGE = 'momentum_change'
+    MOMENTUM_RATE = 'momentum_rate'
+    MOMENTUM = 'momentum'
+
+
+class Status(IntEnum):
+    OK = 0
+    RECOMPUTED = 1  # same stamp as the last step: recomputed from the state before it
+    REJECTED_NONFINITE = 2
+    REJECTED_OLD = 3
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Everything the controller needs; build with ``config_from_parameters`` or directly."""
+
+    trajectory: MinimumJerkTrajectory
+    scheduler: GainScheduler
+    mode: Mode = Mode.FUZZY_PI
+    kp: Vec3 = (1.0, 1.0, 1.0)  # [1/s], paper section 5
+    ki: Vec3 = (1.0, 0.3, 0.5)  # [1/s^2], paper section 5
+    anti_windup: AntiWindup = AntiWindup.CLAMPING
+    back_calculation_gain: float = 1.0  # [1/s]
+    integral_limit: float = 0.0  # [m*s] per axis, 0 = no bound
+    speed_limit: float = 0.5  # [m/s] Cartesian norm, 0 = no limit
+    feedforward: bool = False
+    error_signal: ErrorSignal = ErrorSignal.ERROR
+    momentum_signal: MomentumSignal = MomentumSignal.MOMENTUM_CHANGE
+
+
+class AxisState(NamedTuple):
+    """One axis of one step: the fields of fuzzypi_msgs/FuzzyPIAxis."""
+
+    name: str
+    desired: float
+    measured: float
+    error: float
+    error_integral: float
+    error_change: float
+    momentum_change: float
+    error_membership: tuple[float, ...]
+    momentum_membership: tuple[float, ...]
+    rule_strength: tuple[float, ...]
+    adaptive: bool
+    kp: float
+    ki: float
+    feedforward: float
+    command: float
+    saturated: bool
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    stamp: float
+    status: Status
+    velocity: np.ndarray  # (3,) m/s, world frame
+    axes: tuple[AxisState, AxisState, AxisState]
+    trajectory_time: float
+    rejected: int
+    mode: Mode
+    set_names: tuple[str, ...] = SET_NAMES
+
+    @property
+    def accepted(self) -> bool:
+        return self.status in (Status.OK, Status.RECOMPUTED)
+
+    @property
+    def desired(self) -> Vec3:
+        return tuple(a.desired for a in self.axes)  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class _Memory:
+    """What one step leaves for the next."""
+
+    stamp: float
+    t0: float
+    start: Vec3
+    position: Vec3
+    error: Vec3
+    integral: Vec3
+    momentum: float
+
+
+@dataclass
+class EndEffectorController:
+    """PI / Fuzzy-PI on the end-effector position; see the module docstring."""
+
+    config: ControllerConfig
+    rejected: int = 0
+    _last: _Memory | None = field(default=None, repr=False)
+    _prev: _Memory | None = field(default=None, repr=False)
+    _last_output: ControlOutput | None = field(default=None, repr=False)
+
+    def reset(self) -> None:
+        self.rejected = 0
+        self._last = self._prev = self._last_output = None
+
+    @property
+    def started(self) -> bool:
+        return self._last is not None
+
+    def update(
+        self, stamp_s: float, ee_position_world: Sequence[float], momentum_world: Sequence[float]
+    ) -> ControlOutput:
+        x = _vec3(ee_position_world, 'ee_position_world')
+        h = _vec3(momentum_world, 'momentum_world')
+        stamp = float(stamp_s)
+        if not (math.isfinite(stamp) and all(map(math.isfinite, x)) and all(map(math.isfinite, h))):
+            return self._reject(stamp, Status.REJECTED_NONFINITE)
+        last = self._last
+        if last is not None and stamp < last.stamp:
+            return self._reject(stamp, Status.REJECTED_OLD)
+        if last is not None and stamp == last.stamp:
+            out, mem = self._step(self._prev, stamp, x, h, Status.RECOMPUTED)
+        else:
+            out, mem = self._step(last, stamp, x, h, Status.OK)
+            self._prev = last
+        self._last, self._last_output = mem, out
+        return out
+
+    def _reject(self, stamp: float, status: Status) -> ControlOutput:
+        self.rejected += 1
+        last = self._last_output
+        if last is None:
+            axes = tuple(_zero_axis(n) for n in AXES)
+            tau = 0.0
+        else:
+            axes = tuple(a._replace(command=0.0, saturated=False) for a in last.axes)
+            tau = last.trajectory_time
+        return ControlOutput(
+            stamp,
+            status,
+            np.zeros(3),
+            axes,
+            tau,
+            self.rejected,  # type: ignore[arg-type]
+            self.config.mode,
+            self.config.scheduler.x.set_names,
+        )
+
+    def _step(
+        self, base: _Memory | None, stamp: float, x: Vec3, h: Vec3, status: Status
+    ) -> tuple[ControlOutput, _Memory]:
+        cfg = self.config
+        first = base is None
+        t0 = stamp if first else base.t0
+        start = x if first else base.start
+        dt = 0.0 if first else stamp - base.stamp
+        tau = stamp - t0
+        offset, v_desired = cfg.trajectory.sample(tau)
+        desired = [s + o for s, o in zip(start, offset, strict=True)]
+        e = [d - m for d, m in zip(desired, x, strict=True)]
+        de = [0.0] * 3 if first else [a - b for a, b in zip(e, base.error, strict=True)]
+        dx = [0.0] * 3 if first else [a - b for a, b in zip(x, base.position, strict=True)]
+        h_y = h[MOMENTUM_AXIS]
+        dh = 0.0 if first else h_y - base.momentum
+
+        kp, ki = list(cfg.kp), list(cfg.ki)
+        diag = [(_ZERO5, _ZERO5, _ZERO25)] * 3
+        adaptive = cfg.mode is Mode.FUZZY_PI
+        if adaptive:
+            s = {
+                ErrorSignal.ERROR: e,
+                ErrorSignal.ERROR_CHANGE: de,
+                ErrorSignal.POSITION_CHANGE: dx,
+            }[cfg.error_signal]
+            if cfg.momentum_signal is MomentumSignal.MOMENTUM_CHANGE:
+                s_dot = dh
+            elif cfg.momentum_signal is MomentumSignal.MOMENTUM_RATE:
+                s_dot = dh / dt if dt > 0.0 else 0.0
+            else:
+                s_dot = h_y
+            sched = cfg.scheduler.evaluate(s[0], s[2], s_dot)
+            kp[0], ki[0], kp[2], ki[2] = sched.kp_x, sched.ki_x, sched.kp_z, sched.ki_z
+            diag[0] = sched.x[1:]
+            diag[2] = sched.z[1:]
+
+        ff = list(v_desired) if cfg.feedforward else [0.0] * 3
+        prev_i = (0.0, 0.0, 0.0) if first else base.integral
+        integral = [self._bound(i + err * dt) for i, err in zip(prev_i, e, strict=True)]
+        raw = [kp[i] * e[i] + ki[i] * integral[i] + ff[i] for i in range(3)]
+        cmd = _limit(raw, cfg.speed_limit)
+        if cmd is not raw and cfg.anti_windup is AntiWindup.CLAMPING:
+            # Conditional integration: no integration where it would push further into the limit.
+            for i in range(3):
+                if e[i] * raw[i] > 0.0:
+                    integral[i] = prev_i[i]
+            raw = [kp[i] * e[i] + ki[i] * integral[i] + ff[i] for i in range(3)]
+            cmd = _limit(raw, cfg.speed_limit)
+        elif cmd is not raw and cfg.anti_windup is AntiWindup.BACK_CALCULATION:
+            for i in range(3):
+                if ki[i] > 0.0:
+                    integral[i] = self._bound(
+                        integral[i] + dt * cfg.back_calculation_gain * (cmd[i] - raw[i]) / ki[i]
+                    )
+
+        axes = tuple(
+            AxisState(
+                AXES[i],
+                desired[i],
+                x[i],
+                e[i],
+                integral[i],
+                de[i],
+                dh,
+                diag[i][0],
+                diag[i][1],
+                diag[i][2],
+                adaptive and i != 1,
+                kp[i],
+                ki[i],
+                ff[i],
+                cmd[i],
+                abs(cmd[i]) < abs(raw[i]),
+            )
+            for i in range(3)
+        )
+        out = ControlOutput(
+            stamp,
+            status,
+            np.array(cmd),
+            axes,
+            tau,
+            self.rejected,  # type: ignore[arg-type]
+            cfg.mode,
+            cfg.scheduler.x.set_names,
+        )
+        mem = _Memory(stamp, t0, start, x, tuple(e), tuple(integral), h_y)  # type: ignore[arg-type]
+        return out, mem
+
+    def _bound(self, value: float) -> float:
+        lim = self.config.integral_limit
+        if lim > 0.0:
+            return -lim if value < -lim else lim if value > lim else value
+        return value
+
+
+def _limit(u: list[float], speed_limit: float) -> list[float]:
+    """Scale ``u`` down to the Cartesian speed limit; return ``u`` itself when inside it."""
+    if speed_limit <= 0.0:
+        return u
+    norm = math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+    if norm <= speed_limit:
+        return u
+    scale = speed_limit / norm
+    return [v * scale for v in u]
+
+
+def _vec3(v: Sequence[float], name: str) -> Vec3:
+    try:
+        out = tuple(float(c) for c in v)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f'{name}: expected 3 numbers, got {v!r}') from exc
+    if len(out) != 3:
+        raise ValueError(f'{name}: expected 3 numbers, got {len(out)}')
+    return out  # type: ignore[return-value]
+
+
+def _zero_axis(name: str) -> AxisState:
+    return AxisState(
+        name,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        _ZERO5,
+        _ZERO5,
+        _ZERO25,
+        False,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        False,
+    )
+
+
+# ----------------------------------------------------------------------------- configuration
+
+
+def resolve_path(path: str | os.PathLike[str]) -> Path:
+    """Absolute as is; relative against FUZZYPI_ROOT (scripts/env.sh), else the cwd."""
+    p = Path(path)
+    return p if p.is_absolute() else Path(os.environ.get('FUZZYPI_ROOT', '.')) / p
+
+
+def _required(params: Mapping[str, Any], key: str) -> Any:
+    if key not in params or params[key] is None:
+        raise ControllerConfigError(f'{key}: missing')
+    return params[key]
+
+
+def _number(value: Any, key: str, *, minimum: float = -math.inf, inclusive: bool = True) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ControllerConfigError(f'{key}: expected a number, got {value!r}')
+    v = float(value)
+    if not math.isfinite(v) or v < minimum or (v == minimum and not inclusive):
+        bound = '>=' if inclusive else '>'
+        raise ControllerConfigError(f'{key}: expected a finite number {bound} {minimum}, got {v}')
+    return v
+
+
+def _gains(params: Mapping[str, Any], key: str) -> Vec3:
+    value = _required(params, key)
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or len(value) != 3:
+        raise ControllerConfigError(f'{key}: expected 3 gains [x, y, z], got {value!r}')
+    return tuple(_number(v, f'{key}[{i}]', minimum=0.0) for i, v in enumerate(value))  # type: ignore[return-value]
+
+
+def _choice(enum: type[Enum], value: Any, key: str) -> Any:
+    try:
+        return enum(value)
+    except ValueError:
+        raise ControllerConfigError(
+            f'{key}: {value!r} is not one of {[m.value for m in enum]}'
+        ) from None
+
+
+def _load_yaml(params: Mapping[str, Any], key: str) -> Any:
+    path = resolve_path(str(_required(params, key)))
+    try:
+        return yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ControllerConfigError(f'{key}: cannot read {path}: {exc.strerror}') from None
+    except yaml.YAMLError as exc:
+        raise ControllerConfigError(f'{key}: {path} is not valid YAML: {exc}') from None
+
+
+def config_from_parameters(params: Mapping[str, Any]) -> ControllerConfig:
+    """Validate fuzzy_pi_node's flat parameters and load the files they name.
+
+    Required: ``mode``, ``kp``, ``ki``, ``rules_path``, ``trajectory_path``. Optional (defaults
+    of ``ControllerConfig``): ``anti_windup``, ``back_calculation_gain``, ``integral_limit``,
+    ``speed_limit``, ``feedforward``.
+    """
+    rules = _load_yaml(params, 'rules_path')
+    try:
+        scheduler = scheduler_from_dict(rules)
+    except FuzzyConfigError as exc:
+        raise ControllerConfigError(f'rules_path: {exc}') from None
+    inputs = rules.get('inputs', {}) if isinstance(rules, Mapping) else {}
+    error_signal = _choice(
+        ErrorSignal, inputs.get('s', {}).get('signal', 'error'), 'rules_path: inputs.s.signal'
+    )
+    momentum_signal = _choice(
+        MomentumSignal,
+        inputs.get('s_dot', {}).get('signal', 'momentum_change'),
+        'rules_path: inputs.s_dot.signal',
+    )
+    try:
+        trajectory = trajectory_from_dict(_load_yaml(params, 'trajectory_path'))
+    except TrajectoryError as exc:
+        raise ControllerConfigError(f'trajectory_path: {exc}') from None
+    feedforward = params.get('feedforward', False)
+    if not isinstance(feedforward, bool):
+        raise ControllerConfigError(f'feedforward: expected true or false, got {feedforward!r}')
+    return ControllerConfig(
+        trajectory=trajectory,
+        scheduler=scheduler,
+        mode=_choice(Mode, _required(params, 'mode'), 'mode'),
+        kp=_gains(params, 'kp'),
+        ki=_gains(params, 'ki'),
+        anti_windup=_choice(AntiWindup, params.get('anti_windup', 'clamping'), 'anti_windup'),
+        back_calculation_gain=_number(
+            params.get('back_calculation_gain', 1.0), 'back_calculation_gain', minimum=0.0
+        ),
+        integral_limit=_number(params.get('integral_limit', 0.0), 'integral_limit', minimum=0.0),
+        speed_limit=_number(params.get('speed_limit', 0.5), 'speed_limit', minimum=0.0),
+        feedforward=feedforward,
+        error_signal=error_signal,
+        momentum_signal=momentum_signal,
+    )
+
+
+def load_parameter_file(path: str | os.PathLike[str], node_name: str = 'fuzzy_pi_node') -> dict:
+    """The flat parameters of ``node_name`` in one ROS 2 parameter file (``/**`` then its own)."""
+    data = yaml.safe_load(resolve_path(path).read_text()) or {}
+    params: dict[str, Any] = {}
+    for section in ('/**', node_name, f'/{node_name}'):
+        params.update((data.get(section) or {}).get('ros__parameters') or {})
+    return params
