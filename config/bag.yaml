@@ -1,0 +1,36 @@
+# Recorder and player of fuzzypi runs (package fuzzypi_bag). Used by scripts/record.sh and
+# scripts/replay.sh:  --params-file config/bag.yaml
+bag_record:
+  ros__parameters:
+    # The graph runs on sim time: stamp messages with the last /clock received, store nothing
+    # before the first /clock, and record /clock itself.
+    use_sim_time: true
+    # output: set by scripts/record.sh (a folder that must not exist yet).
+    # topics: not set = every topic discovered, including ones that appear later.
+    exclude_topics: ['/rosout', '/parameter_events']
+    # 'none' or 'zstd' (storage-level chunk compression: readable by Foxglove and rosbag2).
+    compression: none
+    # Bytes of messages per MCAP chunk. rosbag2 uses 768 KiB; 256 KiB is about one second of
+    # the full graph at 250 Hz, so a SIGKILL loses at most that (bag_recover keeps the rest).
+    chunk_size: 262144
+    # Close the open chunk at least this often [s] (bounds a SIGKILL's loss in time).
+    flush_period: 1.0
+    # Poll the graph for new topics this often [s].
+    discovery_period: 0.5
+    # Reader history per topic: deep, so a slow moment in Python overwrites nothing unread.
+    queue_depth: 1000
+
+bag_play:
+  ros__parameters:
+    # The player is the clock source when publish_clock is true: it runs on wall time.
+    use_sim_time: false
+    rate: 1.0
+    start_offset: 0.0
+    loop: false
+    # true: publish /clock = bag time before each message (for sim-time nodes listening to the
+    # replay) and do not replay a recorded /clock.
+    publish_clock: false
+    # Start once every publisher has this many subscriptions (0: start at once), waiting at most
+    # wait_timeout [s]: reliable DDS does not deliver to readers that match after a publish.
+    wait_for_subscribers: 0
+    wait_timeout: 10.0
