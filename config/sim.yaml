@@ -1,0 +1,67 @@
+# The robot driver side: sim_node (PyBullet physics) and mock_driver (ideal kinematics).
+# Started as: scripts/run_node.sh fuzzypi_sim sim_node --ros-args
+#   --params-file config/robot.yaml --params-file config/sim.yaml [-p payload_mass:=5.0 ...]
+# One '/**' section, so that command-line -p overrides (always '/**') win over this file.
+# The driver contract (topics, timing, momentum definition) is in ros2_ws/src/fuzzypi_sim/README.md.
+/**:
+  ros__parameters:
+    # lockstep: each step waits for the command answering it (reproducible whatever the load);
+    # realtime: paced by the wall clock, with the command watchdog below.
+    mode: lockstep
+    # Wall seconds without an answer before the same state is published again (lockstep).
+    lockstep_resend_timeout: 2.0
+    # Realtime watchdog: arm velocities go to zero when no valid command arrived for this long
+    # (measured on arrival, wall clock). 0 disables it; negative is refused at start.
+    # 0.1 s = 25 control periods: rides over a few late commands, stops a dead controller fast.
+    command_timeout: 0.1
+    # Sim seconds after which the node logs "finished" and exits 0 (0 = run forever).
+    stop_after: 0.0
+    physics_step: 0.001          # 4 physics steps per control period (robot.yaml: 0.004 s)
+    solver_iterations: 50        # Bullet's default; more buys little at a 1 ms step
+    friction: 1.0                # feet on ground: rubber soles on concrete
+    # Sim seconds the servos hold before step 0, so the stance has settled when control starts.
+    settle_time: 2.0
+    # The paper's tool is 5.0 kg (Section 5); the experiment passes -p payload_mass:=...
+    payload_mass: 0.0
+    payload_offset: [0.0, 0.0, -0.05]   # payload centre in the r_tool_flange frame [m]
+    payload_radius: 0.05                # solid sphere [m]
+    # Right arm at start, arm_joints order [rad]: elbow bent (-1.3), hand ~0.5 m in front of
+    # and ~0.25 m below the shoulder, every joint far from its limits and from the shoulder and
+    # wrist singularities (roll joints away from +-pi/2): a 0.25 m reach forward and a 0.3 m
+    # lift stay inside the workspace.
+    initial_arm: [-0.35, -0.10, 0.0, -1.30, 0.0, 0.0, -0.25]
+    # Arm velocity servos (PI on velocity error, per arm joint). kv [N m s/rad], ki [N m/rad].
+    # Chosen for a ~50 rad/s velocity-loop bandwidth with the 5 kg tool; ki sets the hold
+    # stiffness under a zero command (shoulder sag with the tool: 50 N m / 3000 = 0.017 rad).
+    arm_kv: [60.0, 60.0, 12.0, 25.0, 3.0, 3.0, 3.0]
+    arm_ki: [3000.0, 3000.0, 600.0, 1500.0, 300.0, 300.0, 300.0]
+    # Holding PD servos [kp N m/rad, kd N m s/rad] by joint name without l_/r_ prefix.
+    # Legs: stiff enough to stand (the ankles must beat gravity's m g h ~ 650 N m/rad) and soft
+    # enough that the torso leans ~0.4 deg when the arm reaches and ~1.4 deg more with the tool.
+    hold_gains:
+      waist_yaw: [800.0, 20.0]
+      hip_yaw: [1000.0, 10.0]
+      hip_roll: [3000.0, 100.0]
+      hip_pitch: [2000.0, 100.0]
+      knee_pitch: [3000.0, 100.0]
+      ankle_pitch: [1500.0, 100.0]
+      ankle_roll: [2500.0, 100.0]
+      # Left arm: light gains (little inertia beyond the wrist; explicit damping must stay
+      # stable at a 1 ms step).
+      shoulder_pitch: [300.0, 5.0]
+      shoulder_roll: [300.0, 5.0]
+      shoulder_yaw: [100.0, 1.0]
+      elbow_pitch: [150.0, 2.0]
+      wrist_yaw: [20.0, 0.1]
+      wrist_roll: [20.0, 0.1]
+      wrist_pitch: [20.0, 0.1]
+    # IMU white noise (std) and its seed; 0 = noiseless, the experiments' default.
+    gyro_noise: 0.0      # rad/s
+    accel_noise: 0.0     # m/s^2
+    noise_seed: 0
+    # Fallen: torso tilt above fall_tilt [rad] or torso origin below fall_height [m]
+    # (standing: ~0.01 rad and 1.09 m).
+    fall_tilt: 0.6
+    fall_height: 0.6
+    # mock_driver only: the torso stands still here (sim_node's settled stance, rounded) [m].
+    torso_position: [0.0, 0.0, 1.09]

@@ -1,0 +1,49 @@
+"""``mock_driver``: the driver contract with ideal kinematics and no physics.
+
+Same topics, timing modes, reset service and command checks as ``sim_node``; the plant is
+:class:`fuzzypi_sim.kinematic.KinematicArm` (q += q_dot dt, clamped to limits; torso upright and
+still; momentum of the arm motion from the rigid-body model). Parameters: the driver ones, the
+shared robot ones, and initial_arm, payload_mass, payload_offset, payload_radius, torso_position.
+"""
+
+from __future__ import annotations
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+
+from fuzzypi_sim.driver import run
+from fuzzypi_sim.kinematic import KinematicArm, KinematicConfig
+
+
+def kinematic_config(node: Node) -> KinematicConfig:
+    """Declare the mock plant's parameters on ``node`` and build its config from them."""
+    defaults = KinematicConfig()
+    d = node.declare_parameter
+    loose = ParameterDescriptor(dynamic_typing=True)  # `-p payload_mass:=5` works too
+    return KinematicConfig(
+        urdf_path=d('urdf_path', defaults.urdf_path).value,
+        base_link=node.get_parameter('base_link').value,
+        ee_link=d('ee_link', defaults.ee_link).value,
+        arm_joints=tuple(node.get_parameter('arm_joints').value),
+        control_period=node.get_parameter('control_period').value,
+        initial_arm=tuple(d('initial_arm', list(defaults.initial_arm)).value),
+        payload_mass=float(d('payload_mass', defaults.payload_mass, loose).value),
+        payload_offset=tuple(d('payload_offset', list(defaults.payload_offset)).value),
+        payload_radius=float(d('payload_radius', defaults.payload_radius, loose).value),
+        torso_position=tuple(d('torso_position', list(defaults.torso_position)).value),
+    )
+
+
+def make_arm(node: Node) -> KinematicArm:
+    arm = KinematicArm(kinematic_config(node))
+    node.get_logger().info(
+        f'kinematic mock plant: {arm.config.urdf_path}, payload {arm.config.payload_mass} kg')
+    return arm
+
+
+def main(args: list[str] | None = None) -> int:
+    return run('mock_driver', make_arm, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
