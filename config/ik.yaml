@@ -1,0 +1,46 @@
+# ik_node: PoE kinematics + redundancy resolution (paper section 2, eq. 1-7).
+# Started as: scripts/run_node.sh fuzzypi_control ik_node --ros-args
+#   --params-file config/robot.yaml --params-file config/ik.yaml
+# The robot (urdf_path, base_link, ee_link, arm_joints, control_period) comes from robot.yaml.
+# Every IK parameter below is a field of fuzzypi_control.ik.IKConfig (the batch runner can build
+# the same IKConfig in-process from this file).
+ik_node:
+  ros__parameters:
+    use_sim_time: true
+    # TwistStamped, world frame: linear = end-effector point velocity [m/s].
+    cmd_topic: /fuzzy_pi/cmd_vel
+    # Realtime use: wall seconds without a command after which one zero command is sent, then
+    # nothing until commands resume. 0 disables it, the right value in lockstep (the simulator
+    # waits for the controller and resends a step itself; a zero here would change the run).
+    # For a real arm set 0.1 (25 control periods).
+    cmd_timeout: 0.0
+    # false: position task (the paper controls X, Y, Z; orientation is free, 4 DOF of
+    # redundancy for JLA). true: full 6-D task [linear; angular].
+    full_pose: false
+    # damped: damped least squares whose damping grows as a singular value falls below the
+    # threshold (continuous); truncated: those directions are dropped.
+    singular_value_mode: damped
+    # [m/s per rad/s]: the position Jacobian's singular values are ~0.3-0.8 m on this arm; below
+    # 0.01 m a 0.1 m/s command would need > 10 rad/s.
+    singular_value_threshold: 0.01
+    # lambda_max [m]: bounds the gain to 1/(2 lambda) = 50 rad/m near the singularity.
+    damping: 0.01
+    # k of eq. 5 [rad/s per unit of grad H]; grad H of eq. 6-7 is ~1/(q_max - q_min) ~ 0.2-0.4
+    # rad^-1, so 1.0 gives a null-space drift of a few 0.1 rad/s toward mid-range (well below
+    # the 2.5-4 rad/s joint limits). 0 switches joint limit avoidance off.
+    jla_gain: 1.0
+    # p of the p-norm of eq. 7 (2: Euclidean; larger p weighs the joint nearest a limit more).
+    jla_p: 2.0
+    # Condition number of the task Jacobian: above `lower` the command component that goes deeper
+    # into the singularity is slowed linearly, above `upper` it is halted (motion leaving the
+    # singularity is never slowed). Random configurations of this arm: median 4, 99 % below 18.
+    singularity_lower: 25.0
+    singularity_upper: 50.0
+    # [rad] joint step of the probe that tells "deeper" from "leaving".
+    probe_step: 0.0001
+    # Fraction of the URDF velocity limits the IK may command.
+    velocity_scale: 1.0
+    # Per-joint override [rad/s], arm_joints order; [0.0] = the URDF's limits.
+    velocity_limits: [0.0]
+    # [rad] kept clear of every position limit (0: the URDF limits themselves).
+    position_margin: 0.0

@@ -1,0 +1,245 @@
+"""ik_node over real DDS: /ee/pose against our FK, commands against the IK core, bad inputs."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+import yaml
+from fuzzypi_control.ik import IKConfig, IKSolver
+from fuzzypi_control.kinematics import ArmKinematics, matrix_from_pose
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from graph import CONFIG, NodeProcess, wait_until
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+pytestmark = [pytest.mark.graph, pytest.mark.timeout(120)]
+
+ROOT = Path(__file__).resolve().parents[1]
+ROBOT = yaml.safe_load((CONFIG / 'robot.yaml').read_text())['/**']['ros__parameters']
+IK_PARAMS = yaml.safe_load((CONFIG / 'ik.yaml').read_text())['ik_node']['ros__parameters']
+JOINTS = ROBOT['arm_joints']
+KIN = ArmKinematics.from_urdf(
+    ROOT / ROBOT['urdf_path'], ROBOT['base_link'], ROBOT['ee_link'], JOINTS
+)
+QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
+ARGS = [
+    '--ros-args',
+    '--params-file',
+    str(CONFIG / 'robot.yaml'),
+    '--params-file',
+    str(CONFIG / 'ik.yaml'),
+]
+Q = np.array([-0.35, -0.10, 0.0, -1.30, 0.0, 0.0, -0.25])  # sim.yaml's initial_arm
+TORSO = ([0.02, -0.01, 1.09], [0.0, math.sin(0.03), 0.0, math.cos(0.03)])  # leaning 3.4 deg
+
+
+def solver_from_yaml() -> IKSolver:
+    keys = {f for f in IKConfig.__dataclass_fields__}
+    cfg = {k: v for k, v in IK_PARAMS.items() if k in keys}
+    v = cfg.pop('velocity_limits', [0.0])
+    cfg['velocity_limits'] = tuple(v) if any(x > 0 for x in v) else None
+    return IKSolver(KIN, IKConfig(**cfg))
+
+
+class Probe:
+    """The test side of the graph: plays the simulator and the controller."""
+
+    def __init__(self, name: str = 'ik_probe') -> None:
+        self.node = rclpy.create_node(name)
+        self.pub_js = self.node.create_publisher(JointState, '/joint_states', QOS)
+        self.pub_pose = self.node.create_publisher(PoseStamped, '/torso/pose', QOS)
+        self.pub_cmd = self.node.create_publisher(TwistStamped, '/fuzzy_pi/cmd_vel', QOS)
+        self.lock = threading.Lock()
+        self.ee: list[PoseStamped] = []
+        self.cmds: list[tuple[float, list[float]]] = []
+        self.node.create_subscription(PoseStamped, '/ee/pose', self._on_ee, QOS)
+        self.node.create_subscription(
+            Float64MultiArray, '/arm_controller/commands', self._on_cmd, QOS
+        )
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+
+    def _on_ee(self, msg) -> None:
+        with self.lock:
+            self.ee.append(msg)
+
+    def _on_cmd(self, msg) -> None:
+        with self.lock:
+            self.cmds.append((time.monotonic(), list(msg.data)))
+
+    def connected(self) -> bool:
+        return (
+            self.pub_js.get_subscription_count() >= 1
+            and self.pub_pose.get_subscription_count() >= 1
+            and self.pub_cmd.get_subscription_count() >= 1
+            and self.node.count_publishers('/ee/pose') >= 1
+            and self.node.count_publishers('/arm_controller/commands') >= 1
+        )
+
+    @staticmethod
+    def stamp(msg, k: int) -> None:
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 4_000_000, 1_000_000_000)
+
+    def send_state(self, k: int, q=Q, *, names=None, extra=True, pose=TORSO) -> None:
+        p = PoseStamped()
+        self.stamp(p, k)
+        p.header.frame_id = 'world'
+        p.pose.position.x, p.pose.position.y, p.pose.position.z = pose[0]
+        o = p.pose.orientation
+        o.x, o.y, o.z, o.w = pose[1]
+        self.pub_pose.publish(p)
+        js = JointState()
+        self.stamp(js, k)
+        names = list(JOINTS if names is None else names)
+        positions = [float(v) for v in q]
+        if extra:  # the simulator publishes every joint, the arm's not first
+            names = ['l_elbow_pitch', 'waist_yaw', *names[::-1]]
+            positions = [0.3, -0.1, *positions[::-1]]
+        js.name, js.position = names, positions
+        self.pub_js.publish(js)
+
+    def send_cmd(self, k: int, v, frame='world') -> None:
+        msg = TwistStamped()
+        self.stamp(msg, k)
+        msg.header.frame_id = frame
+        msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z = (float(x) for x in v)
+        self.pub_cmd.publish(msg)
+
+    def n_cmds(self) -> int:
+        with self.lock:
+            return len(self.cmds)
+
+    def next_cmd(self, before: int, timeout: float = 5.0) -> list[float]:
+        wait_until(lambda: self.n_cmds() > before, timeout, 'a command on /arm_controller/commands')
+        with self.lock:
+            return self.cmds[before][1]
+
+    def ee_at(self, k: int, timeout: float = 5.0) -> PoseStamped:
+        sec, nsec = divmod(k * 4_000_000, 1_000_000_000)
+
+        def found():
+            with self.lock:
+                return [
+                    m
+                    for m in self.ee
+                    if (m.header.stamp.sec, m.header.stamp.nanosec) == (sec, nsec)
+                ]
+
+        wait_until(lambda: bool(found()), timeout, f'/ee/pose with stamp of step {k}')
+        return found()[-1]
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+@pytest.fixture(scope='module')
+def ros():
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+@pytest.fixture(scope='module')
+def graph(ros):
+    with NodeProcess('fuzzypi_control', 'ik_node', ARGS) as node:
+        probe = Probe()
+        try:
+            wait_until(probe.connected, 30.0, 'ik_node to connect')
+            yield probe, node
+        finally:
+            probe.close()
+
+
+def test_ee_pose_is_fk_in_the_world(graph):
+    probe, _node = graph
+    probe.send_state(10)
+    msg = probe.ee_at(10)
+    assert msg.header.frame_id == 'world'
+    T_wt = matrix_from_pose(*TORSO)
+    T = T_wt @ KIN.fk(Q)
+    p = msg.pose.position
+    assert np.abs(np.array([p.x, p.y, p.z]) - T[:3, 3]).max() <= 1e-12
+    o = msg.pose.orientation
+    R = matrix_from_pose([0, 0, 0], [o.x, o.y, o.z, o.w])[:3, :3]
+    assert np.abs(R - T[:3, :3]).max() <= 1e-12
+
+
+def test_command_is_the_ik_of_the_world_velocity_in_the_torso_frame(graph):
+    probe, _ = graph
+    probe.send_state(20)
+    probe.ee_at(20)
+    v_world = np.array([0.05, -0.02, 0.03])
+    before = probe.n_cmds()
+    probe.send_cmd(20, v_world)
+    got = np.array(probe.next_cmd(before))
+    R = matrix_from_pose(*TORSO)[:3, :3]
+    expected = solver_from_yaml().solve(Q, R.T @ v_world, ROBOT['control_period']).qdot
+    assert got.shape == (7,)
+    assert np.abs(got - expected).max() <= 1e-12
+    # The end-effector moves as commanded, in the world.
+    assert np.allclose(R @ (KIN.task_jacobian(Q) @ got), v_world, atol=1e-12)
+
+
+def test_equal_stamp_is_answered_again_older_is_rejected_with_zero(graph):
+    probe, _ = graph
+    probe.send_state(30)
+    probe.ee_at(30)
+    before = probe.n_cmds()
+    probe.send_cmd(30, [0.0, 0.0, 0.05])
+    first = probe.next_cmd(before)
+    probe.send_cmd(30, [0.0, 0.0, 0.05])  # a resend of the same step
+    again = probe.next_cmd(before + 1)
+    assert again == first and any(abs(x) > 1e-6 for x in first)
+    probe.send_cmd(29, [0.0, 0.0, 0.05])  # strictly older
+    assert probe.next_cmd(before + 2) == [0.0] * 7
+
+
+@pytest.mark.parametrize(
+    ('kind', 'kwargs'),
+    [
+        ('missing joint', {'names': [*JOINTS[:-1], 'r_wrist_pitchh']}),
+        ('NaN', {'q': [0.0, 0.0, math.nan, 0.0, 0.0, 0.0, 0.0]}),
+        ('out of order', {}),
+    ],
+)
+def test_malformed_joint_states_are_answered_with_zero(graph, kind, kwargs):
+    probe, node = graph
+    base = {'missing joint': 40, 'NaN': 50, 'out of order': 60}[kind]
+    probe.send_state(base)
+    probe.ee_at(base)
+    before = probe.n_cmds()
+    probe.send_state(base - 5 if kind == 'out of order' else base + 1, **kwargs)
+    assert probe.next_cmd(before) == [0.0] * 7
+    wait_until(lambda: 'rejected' in node.output(), 5.0, 'the rejection in the log')
+
+
+def test_size_mismatch_is_rejected_with_zero(graph):
+    probe, _ = graph
+    before = probe.n_cmds()
+    js = JointState()
+    probe.stamp(js, 70)
+    js.name = list(JOINTS)
+    js.position = [0.0] * 6
+    probe.pub_js.publish(js)
+    assert probe.next_cmd(before) == [0.0] * 7
+
+
+def test_command_in_a_foreign_frame_is_rejected_with_zero(graph):
+    probe, node = graph
+    probe.send_state(80)
+    probe.ee_at(80)
+    before = probe.n_cmds()
+    probe.send_cmd(80, [0.0, 0.0, 0.05], frame='torso')
+    assert probe.next_cmd(before) == [0.0] * 7
+    assert node.alive()
