@@ -42,11 +42,7 @@ TORSO = ([0.02, -0.01, 1.09], [0.0, math.sin(0.03), 0.0, math.cos(0.03)])  # lea
 
 
 def solver_from_yaml() -> IKSolver:
-    keys = {f for f in IKConfig.__dataclass_fields__}
-    cfg = {k: v for k, v in IK_PARAMS.items() if k in keys}
-    v = cfg.pop('velocity_limits', [0.0])
-    cfg['velocity_limits'] = tuple(v) if any(x > 0 for x in v) else None
-    return IKSolver(KIN, IKConfig(**cfg))
+    return IKSolver(KIN, IKConfig.from_mapping(IK_PARAMS))
 
 
 class Probe:
@@ -195,6 +191,17 @@ def test_equal_stamp_is_answered_again_older_is_rejected_with_zero(graph):
     probe, _ = graph
     probe.send_state(30)
     probe.ee_at(30)
+    probe.send_state(30)  # the simulator resends a step: one more /ee/pose, not two
+
+    def poses_at_30():
+        with probe.lock:
+            return sum(
+                m.header.stamp.nanosec == 120_000_000 and m.header.stamp.sec == 0 for m in probe.ee
+            )
+
+    wait_until(lambda: poses_at_30() >= 2, 5.0, 'a second /ee/pose for the resent step')
+    time.sleep(0.3)
+    assert poses_at_30() == 2
     before = probe.n_cmds()
     probe.send_cmd(30, [0.0, 0.0, 0.05])
     first = probe.next_cmd(before)

@@ -373,3 +373,15 @@ def test_bad_config_is_refused_with_the_parameter_name(kwargs, match):
 def test_velocity_limit_override_must_fit_the_arm():
     with pytest.raises(IKConfigError, match='7 joints'):
         IKSolver(KIN, IKConfig(velocity_limits=(1.0, 1.0)))
+
+
+def test_config_from_the_node_yaml():
+    params = yaml.safe_load((ROOT / 'config' / 'ik.yaml').read_text())['ik_node']['ros__parameters']
+    cfg = IKConfig.from_mapping(params)  # node-only keys (cmd_topic, ...) are ignored
+    assert cfg.velocity_limits is None  # [0.0] = the URDF's
+    assert cfg.singularity_upper > cfg.singularity_lower
+    assert IKConfig.from_mapping(
+        {'jla_gain': 2, 'velocity_limits': [1, 2, 3, 4, 5, 6, 7]}
+    ).velocity_limits == (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0)
+    with pytest.raises(IKConfigError, match='jla_gain'):
+        IKConfig.from_mapping({'jla_gain': 'high'})

@@ -33,7 +33,8 @@ silently. The solver holds buffers of its ``ArmKinematics`` and is not thread-sa
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
 from enum import IntEnum
 from typing import Literal
 
@@ -98,6 +99,32 @@ class IKConfig:
     velocity_scale: float = 1.0  # fraction of each joint's velocity limit that may be used
     velocity_limits: tuple[float, ...] | None = None  # override of the URDF limits [rad/s]
     position_margin: float = 0.0  # [rad] kept clear of each position limit
+
+    @classmethod
+    def from_mapping(cls, params: Mapping[str, object]) -> IKConfig:
+        """Config from a parameter mapping such as the ``ros__parameters`` of config/ik.yaml.
+
+        Keys that are not fields (``cmd_topic``, ``use_sim_time``, ...) are ignored; numbers are
+        converted to the field's type; ``velocity_limits`` of ``[0.0]`` (or empty) means the
+        URDF's limits.
+        """
+        values: dict[str, object] = {}
+        for f in fields(cls):
+            if f.name not in params:
+                continue
+            value = params[f.name]
+            if f.name == 'velocity_limits':
+                v = tuple(float(x) for x in (value or ()))
+                values[f.name] = v if any(x > 0 for x in v) else None
+                continue
+            default = getattr(cls, f.name)
+            try:
+                values[f.name] = type(default)(value)
+            except (TypeError, ValueError) as exc:
+                raise IKConfigError(
+                    f'{f.name}: {value!r} is not a {type(default).__name__}'
+                ) from exc
+        return cls(**values)
 
     def __post_init__(self) -> None:
         if self.singular_value_mode not in ('damped', 'truncated'):

@@ -116,15 +116,13 @@ class IKNode(Node):
     def _ik_config(self) -> IKConfig:
         """Every field of ``IKConfig`` as a parameter of the same name (its default if unset)."""
         loose = ParameterDescriptor(dynamic_typing=True)  # `jla_gain: 1` is as good as 1.0
-        values = {}
+        params = {}
         for f in fields(IKConfig):
             default = getattr(IKConfig, f.name)
             if f.name == 'velocity_limits':  # [0.0] = the URDF's limits
-                v = [float(x) for x in self.declare_parameter(f.name, [0.0], loose).value]
-                values[f.name] = tuple(v) if any(x > 0 for x in v) else None
-            else:
-                values[f.name] = type(default)(self.declare_parameter(f.name, default, loose).value)
-        return IKConfig(**values)
+                default = [0.0]
+            params[f.name] = self.declare_parameter(f.name, default, loose).value
+        return IKConfig.from_mapping(params)
 
     # ------------------------------------------------------------------ inputs
     def _on_joint_state(self, msg: JointState) -> None:
