@@ -19,8 +19,9 @@
     physics_step: 0.001          # 4 physics steps per control period (robot.yaml: 0.004 s)
     solver_iterations: 50        # Bullet's default; more buys little at a 1 ms step
     friction: 1.0                # feet on ground: rubber soles on concrete
-    # Sim seconds the servos hold before step 0, so the stance has settled when control starts.
-    settle_time: 2.0
+    # Sim seconds the servos hold before step 0, so the stance has settled when control starts
+    # (with the 5 kg tool the sway has died out, |L_y| < 0.01 N m s, after ~4 s).
+    settle_time: 4.0
     # The paper's tool is 5.0 kg (Section 5); the experiment passes -p payload_mass:=...
     payload_mass: 0.0
     payload_offset: [0.0, 0.0, -0.05]   # payload centre in the r_tool_flange frame [m]
@@ -31,10 +32,12 @@
     # lift stay inside the workspace.
     initial_arm: [-0.35, -0.10, 0.0, -1.30, 0.0, 0.0, -0.25]
     # Arm velocity servos (PI on velocity error, per arm joint). kv [N m s/rad], ki [N m/rad].
-    # Chosen for a ~50 rad/s velocity-loop bandwidth with the 5 kg tool; ki sets the hold
-    # stiffness under a zero command (shoulder sag with the tool: 50 N m / 3000 = 0.017 rad).
-    arm_kv: [60.0, 60.0, 12.0, 25.0, 3.0, 3.0, 3.0]
-    arm_ki: [3000.0, 3000.0, 600.0, 1500.0, 300.0, 300.0, 300.0]
+    # Chosen for ~40 rad/s natural frequency and damping ~0.7 with the 5 kg tool, from the
+    # joint inertias M_jj with the tool (2.4, 1.35, 1.07, 1.10, 0.016, 0.15, 0.15 kg m^2):
+    # ki = M 40^2, kv = 2 0.7 40 M. ki is the hold stiffness under a zero command (shoulder
+    # sag with the tool: ~60 N m / 4000 = 0.015 rad). Without the tool the loops are faster.
+    arm_kv: [130.0, 75.0, 60.0, 60.0, 1.0, 8.0, 8.0]
+    arm_ki: [4000.0, 2200.0, 1700.0, 1800.0, 30.0, 240.0, 240.0]
     # Holding PD servos [kp N m/rad, kd N m s/rad] by joint name without l_/r_ prefix.
     # Legs: stiff enough to stand (the ankles must beat gravity's m g h ~ 650 N m/rad) and soft
     # enough that the torso leans ~0.4 deg when the arm reaches and ~1.4 deg more with the tool.
@@ -44,8 +47,10 @@
       hip_roll: [3000.0, 100.0]
       hip_pitch: [2000.0, 100.0]
       knee_pitch: [3000.0, 100.0]
-      ankle_pitch: [1500.0, 100.0]
-      ankle_roll: [2500.0, 100.0]
+      # Ankles: small explicit kd (a lifting foot has almost no inertia beyond the joint, and
+      # a larger kd chatters at a 1 ms step); their friction below damps the sway instead.
+      ankle_pitch: [1500.0, 8.0]
+      ankle_roll: [2500.0, 8.0]
       # Left arm: light gains (little inertia beyond the wrist; explicit damping must stay
       # stable at a 1 ms step).
       shoulder_pitch: [300.0, 5.0]
@@ -55,6 +60,11 @@
       wrist_yaw: [20.0, 0.1]
       wrist_roll: [20.0, 0.1]
       wrist_pitch: [20.0, 0.1]
+    # Coulomb friction of the gearboxes [N m] (PyBullet's velocity motor with target 0: an
+    # implicit constraint that resists motion up to this torque), by joint without l_/r_.
+    joint_friction:
+      ankle_pitch: 2.0
+      ankle_roll: 2.0
     # IMU white noise (std) and its seed; 0 = noiseless, the experiments' default.
     gyro_noise: 0.0      # rad/s
     accel_noise: 0.0     # m/s^2

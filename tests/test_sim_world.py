@@ -217,6 +217,23 @@ def test_over_limit_command_is_clamped_to_the_joint_velocity_limit(world):
     assert s.velocities[elbow] == pytest.approx(-world.velocity_limits[3], rel=0.05)
 
 
+def test_brisk_random_arm_motion_with_the_tool_neither_chatters_nor_falls(loaded_world):
+    loaded_world.reset()
+    rng = np.random.default_rng(0)
+    for segment in range(6):  # 0.5 s moves at 40 % of the velocity limits, 0.5 s holds
+        cmd = rng.uniform(-0.4, 0.4, 7) * loaded_world.velocity_limits
+        for _ in range(STEPS_PER_S // 2):
+            s = loaded_world.step(cmd if segment % 2 == 0 else np.zeros(7))
+            assert not s.fallen
+    # Still now: joint velocities agree from one 1 ms physics step to the next (no chatter).
+    w, joints = loaded_world, loaded_world._movable
+    before = np.array([j[1] for j in pb.getJointStates(w.body, joints, physicsClientId=w.client)])
+    w._physics_step(np.zeros(7))
+    after = np.array([j[1] for j in pb.getJointStates(w.body, joints, physicsClientId=w.client)])
+    assert np.abs(after - before).max() < 0.01
+    assert np.abs(after).max() < 0.05
+
+
 def test_same_commands_give_bit_identical_states():
     rng = np.random.default_rng(1)
     commands = rng.uniform(-0.5, 0.5, (100, 7))

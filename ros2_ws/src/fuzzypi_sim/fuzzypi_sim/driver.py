@@ -46,9 +46,12 @@ from fuzzypi_sim.errors import SimConfigError, SimError
 from fuzzypi_sim.world import WorldState
 
 # State and command topics: reliable, keep_last 10 (a lockstep graph must not drop a message).
-STATE_QOS = QoSProfile(depth=10, history=HistoryPolicy.KEEP_LAST,
-                       reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.VOLATILE)
+STATE_QOS = QoSProfile(
+    depth=10,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
 COMMAND_TOPIC = '/arm_controller/commands'
 EXIT_FALLEN = 3  # exit code when the robot fell in a run with stop_after
 
@@ -82,10 +85,12 @@ class DriverParams:
         if not math.isfinite(self.command_timeout) or self.command_timeout < 0:
             raise SimConfigError(
                 f'command_timeout must be >= 0 s (0 disables the watchdog), got '
-                f'{self.command_timeout}')
+                f'{self.command_timeout}'
+            )
         if not self.lockstep_resend_timeout > 0:
             raise SimConfigError(
-                f'lockstep_resend_timeout must be > 0 s, got {self.lockstep_resend_timeout}')
+                f'lockstep_resend_timeout must be > 0 s, got {self.lockstep_resend_timeout}'
+            )
         if self.stop_after < 0:
             raise SimConfigError(f'stop_after must be >= 0 s (0 = forever), got {self.stop_after}')
         if not self.arm_joints:
@@ -116,6 +121,7 @@ class DriverNode(Node):
         self._awaiting = False
         self._fallen = False
         self._published_at = 0.0
+        self._published_wall_ns = 0  # system clock, the clock of DDS reception timestamps
         self._progress_wall = time.monotonic()
         self._progress_step = 0
         self._rt_command = np.zeros(len(self._limits))
@@ -125,12 +131,14 @@ class DriverNode(Node):
         self._pub_clock = self.create_publisher(Clock, '/clock', STATE_QOS)
         self._pub_joints = self.create_publisher(JointState, '/joint_states', STATE_QOS)
         self._pub_imu = self.create_publisher(Imu, '/imu/torso', STATE_QOS)
-        self._pub_momentum = self.create_publisher(Vector3Stamped, '/torso/angular_momentum',
-                                                   STATE_QOS)
+        self._pub_momentum = self.create_publisher(
+            Vector3Stamped, '/torso/angular_momentum', STATE_QOS
+        )
         self._pub_pose = self.create_publisher(PoseStamped, '/torso/pose', STATE_QOS)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._sub_cmd = self.create_subscription(Float64MultiArray, COMMAND_TOPIC,
-                                                 self._on_command, STATE_QOS)
+        self._sub_cmd = self.create_subscription(
+            Float64MultiArray, COMMAND_TOPIC, self._on_command, STATE_QOS
+        )
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_timer(1.0, self._publish_diagnostics)
         if p.mode == 'lockstep':
@@ -142,7 +150,8 @@ class DriverNode(Node):
         self.get_logger().info(
             f'{p.mode} driver ready: {len(self.plant.joint_names)} joints, arm '
             f'{list(p.arm_joints)}, control_period {p.control_period} s, stop_after '
-            f'{p.stop_after or "never"}, command_timeout {p.command_timeout} s')
+            f'{p.stop_after or "never"}, command_timeout {p.command_timeout} s'
+        )
 
     # ---- parameters ---------------------------------------------------------------------------
     def _declare_driver_params(self) -> DriverParams:
@@ -155,9 +164,20 @@ class DriverNode(Node):
             stop_after=float(d('stop_after', 0.0).value),
             world_frame=d('world_frame', 'world').value,
             base_link=d('base_link', 'torso').value,
-            arm_joints=tuple(d('arm_joints', [
-                'r_shoulder_pitch', 'r_shoulder_roll', 'r_shoulder_yaw', 'r_elbow_pitch',
-                'r_wrist_yaw', 'r_wrist_roll', 'r_wrist_pitch']).value),
+            arm_joints=tuple(
+                d(
+                    'arm_joints',
+                    [
+                        'r_shoulder_pitch',
+                        'r_shoulder_roll',
+                        'r_shoulder_yaw',
+                        'r_elbow_pitch',
+                        'r_wrist_yaw',
+                        'r_wrist_roll',
+                        'r_wrist_pitch',
+                    ],
+                ).value
+            ),
         )
 
     # ---- lockstep -----------------------------------------------------------------------------
@@ -176,35 +196,47 @@ class DriverNode(Node):
         if not self._started:
             missing = self._graph_missing()
             if missing:
-                self.get_logger().info(f'lockstep: waiting for {", ".join(missing)}',
-                                       throttle_duration_sec=2.0)
+                self.get_logger().info(
+                    f'lockstep: waiting for {", ".join(missing)}', throttle_duration_sec=2.0
+                )
                 return
             self.get_logger().info('lockstep: graph complete, publishing step 0')
             self._started = True
             self._publish_state()
             return
-        if self._awaiting and time.monotonic() - self._published_at > \
-                self.params.lockstep_resend_timeout:
+        if (
+            self._awaiting
+            and time.monotonic() - self._published_at > self.params.lockstep_resend_timeout
+        ):
             self.get_logger().warning(
                 f'lockstep: no command for step {self._offset + self._state.step} within '
-                f'{self.params.lockstep_resend_timeout} s, publishing it again')
+                f'{self.params.lockstep_resend_timeout} s, publishing it again'
+            )
             self._publish_state()
 
     # ---- commands -----------------------------------------------------------------------------
-    def _on_command(self, msg: Float64MultiArray) -> None:
+    def _on_command(self, msg: Float64MultiArray, info: dict) -> None:
         arrival = time.monotonic()
-        if self.params.mode == 'lockstep' and not self._awaiting:
+        # A command the middleware received before the awaited state was even published cannot
+        # answer it: it is a second answer to an earlier (re-published) state. Dropping it keeps
+        # the lockstep pipeline from shifting by one step.
+        received = info.get('received_timestamp', 0) if isinstance(info, dict) else 0
+        stale = 0 < received < self._published_wall_ns
+        if self.params.mode == 'lockstep' and (not self._awaiting or stale):
             self.counters.unexpected += 1
             self.get_logger().warning(
-                f'command while none is awaited (unexpected: {self.counters.unexpected}), '
-                f'ignored', throttle_duration_sec=1.0)
+                f'command while none is awaited (unexpected: {self.counters.unexpected}), ignored',
+                throttle_duration_sec=1.0,
+            )
             return
         check = check_command(msg.data, self._limits)
         self.counters.count(check.verdict)
         if check.verdict != Verdict.OK:
             self.get_logger().warning(
                 f'{"rejected" if check.verdict.rejected else "clamped"} arm command: '
-                f'{check.reason} ({self.counters.summary()})', throttle_duration_sec=1.0)
+                f'{check.reason} ({self.counters.summary()})',
+                throttle_duration_sec=1.0,
+            )
         if self.params.mode == 'lockstep':
             self._awaiting = False
             self._advance(check.velocities)
@@ -221,7 +253,8 @@ class DriverNode(Node):
             if not self._watchdog_tripped:
                 self.get_logger().warning(
                     f'watchdog: no valid command for {self.params.command_timeout} s, arm '
-                    f'velocities zeroed')
+                    f'velocities zeroed'
+                )
             self._watchdog_tripped = True
             command = np.zeros(len(self._limits))
         else:
@@ -243,17 +276,20 @@ class DriverNode(Node):
             self._fallen = True
             self.get_logger().error(
                 f'the robot fell at sim_time={step * self.params.control_period:.3f} s: '
-                f'stepping stopped (call ~/reset to stand it up again)')
+                f'stepping stopped (call ~/reset to stand it up again)'
+            )
             self._publish_diagnostics()
             if self.params.stop_after > 0:
                 self.exit_code = EXIT_FALLEN
             return
-        if self.params.stop_after > 0 and \
-                step * self._period_ns >= round(self.params.stop_after * 1e9):
+        if self.params.stop_after > 0 and step * self._period_ns >= round(
+            self.params.stop_after * 1e9
+        ):
             self._publish_state(await_answer=False)
             self.get_logger().info(
                 f'finished: sim_time={step * self.params.control_period:.3f} s reached '
-                f'stop_after; commands {self.counters.summary()}')
+                f'stop_after; commands {self.counters.summary()}'
+            )
             self.exit_code = 0
             return
         self._publish_state()
@@ -265,17 +301,20 @@ class DriverNode(Node):
         self._progress_wall, self._progress_step = now, step
         self.get_logger().info(
             f'sim_time={step * self.params.control_period:.3f} rtf={rtf:.2f} '
-            f'commands {self.counters.summary()}')
+            f'commands {self.counters.summary()}'
+        )
 
     def _publish_state(self, await_answer: bool = True) -> None:
         s, p = self._state, self.params
         t = stamp(self._offset + s.step, self._period_ns)
+        self._published_wall_ns = time.time_ns()
         self._pub_clock.publish(Clock(clock=t))
 
         pose = PoseStamped()
         pose.header.stamp, pose.header.frame_id = t, p.world_frame
         pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (
-            float(v) for v in s.torso_position)
+            float(v) for v in s.torso_position
+        )
         o = pose.pose.orientation
         o.x, o.y, o.z, o.w = (float(v) for v in s.torso_orientation)
         self._pub_pose.publish(pose)
@@ -309,9 +348,11 @@ class DriverNode(Node):
     def _publish_diagnostics(self) -> None:
         step = self._offset + self._state.step
         status = DiagnosticStatus(
-            name=f'{self.get_name()}: robot', hardware_id=self.get_name(),
+            name=f'{self.get_name()}: robot',
+            hardware_id=self.get_name(),
             level=DiagnosticStatus.ERROR if self._fallen else DiagnosticStatus.OK,
-            message='fallen' if self._fallen else 'standing')
+            message='fallen' if self._fallen else 'standing',
+        )
         values = {
             'sim_time': f'{step * self.params.control_period:.3f}',
             'mode': self.params.mode,

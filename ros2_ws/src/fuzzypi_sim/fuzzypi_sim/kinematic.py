@@ -55,7 +55,8 @@ class KinematicConfig:
             raise SimConfigError(f'control_period must be > 0, got {self.control_period}')
         if len(self.initial_arm) != len(self.arm_joints):
             raise SimConfigError(
-                f'initial_arm has {len(self.initial_arm)} values for {len(self.arm_joints)} joints')
+                f'initial_arm has {len(self.initial_arm)} values for {len(self.arm_joints)} joints'
+            )
         if self.payload_mass < 0:
             raise SimConfigError(f'payload_mass must be >= 0 kg, got {self.payload_mass}')
 
@@ -75,8 +76,9 @@ class KinematicArm:
         if not self.model.existFrame(config.base_link):
             raise ModelError(f'link {config.base_link!r} is not in {config.urdf_path}')
         self.joint_names = tuple(names)
-        self._arm_q = np.array([self.model.joints[self.model.getJointId(n)].idx_q
-                                for n in config.arm_joints])
+        self._arm_q = np.array(
+            [self.model.joints[self.model.getJointId(n)].idx_q for n in config.arm_joints]
+        )
         self.velocity_limits = self.model.velocityLimit[self._arm_q]
         self.effort_limits = self.model.effortLimit
         self._lower = self.model.lowerPositionLimit[self._arm_q]
@@ -85,10 +87,14 @@ class KinematicArm:
         for name, q in config.hold_posture.items():
             self._q0[self.model.joints[self.model.getJointId(name)].idx_q] = q
         self._q0[self._arm_q] = config.initial_arm
-        if np.any(self._q0[self._arm_q] < self._lower) or np.any(self._q0[self._arm_q] > self._upper):
+        if np.any(self._q0[self._arm_q] < self._lower) or np.any(
+            self._q0[self._arm_q] > self._upper
+        ):
             raise SimConfigError('initial_arm outside the arm joint limits')
         self._torso_frame = self.model.getFrameId(config.base_link)
-        self._upper_body = list(self.model.subtrees[self.model.frames[self._torso_frame].parentJoint])
+        self._upper_body = list(
+            self.model.subtrees[self.model.frames[self._torso_frame].parentJoint]
+        )
         self.reset()
 
     def reset(self) -> WorldState:

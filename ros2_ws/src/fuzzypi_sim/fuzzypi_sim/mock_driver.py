@@ -37,7 +37,8 @@ def kinematic_config(node: Node) -> KinematicConfig:
 def make_arm(node: Node) -> KinematicArm:
     arm = KinematicArm(kinematic_config(node))
     node.get_logger().info(
-        f'kinematic mock plant: {arm.config.urdf_path}, payload {arm.config.payload_mass} kg')
+        f'kinematic mock plant: {arm.config.urdf_path}, payload {arm.config.payload_mass} kg'
+    )
     return arm
 
 

@@ -17,9 +17,21 @@ from fuzzypi_sim.driver import run
 from fuzzypi_sim.world import HumanoidWorld, WorldConfig
 
 # The shared robot parameters come from config/robot.yaml; all others default to WorldConfig's.
-_SCALARS = ('urdf_path', 'ee_link', 'physics_step', 'payload_mass', 'payload_radius',
-            'friction', 'solver_iterations', 'settle_time', 'gyro_noise', 'accel_noise',
-            'noise_seed', 'fall_tilt', 'fall_height')
+_SCALARS = (
+    'urdf_path',
+    'ee_link',
+    'physics_step',
+    'payload_mass',
+    'payload_radius',
+    'friction',
+    'solver_iterations',
+    'settle_time',
+    'gyro_noise',
+    'accel_noise',
+    'noise_seed',
+    'fall_tilt',
+    'fall_height',
+)
 _VECTORS = ('initial_arm', 'arm_kv', 'arm_ki', 'payload_offset')
 
 
@@ -33,16 +45,21 @@ def world_config(node: Node) -> WorldConfig:
     for name in _SCALARS:
         default = getattr(defaults, name)
         values[name] = type(default)(d(name, default, loose).value)
-    values.update({name: tuple(d(name, list(getattr(defaults, name))).value)
-                   for name in _VECTORS})
+    values.update({name: tuple(d(name, list(getattr(defaults, name))).value) for name in _VECTORS})
     values['arm_joints'] = tuple(node.get_parameter('arm_joints').value)
     values['base_link'] = node.get_parameter('base_link').value
     values['control_period'] = node.get_parameter('control_period').value
     values['hold_gains'] = {
         key: tuple(d(f'hold_gains.{key}', list(gains)).value)
-        for key, gains in defaults.hold_gains.items()}
+        for key, gains in defaults.hold_gains.items()
+    }
+    values['joint_friction'] = {
+        key: float(d(f'joint_friction.{key}', f).value)
+        for key, f in defaults.joint_friction.items()
+    }
     values['hold_posture'] = {
-        joint: d(f'hold_posture.{joint}', q).value for joint, q in defaults.hold_posture.items()}
+        joint: d(f'hold_posture.{joint}', q).value for joint, q in defaults.hold_posture.items()
+    }
     known = {f.name for f in fields(WorldConfig)}
     return WorldConfig(**{k: v for k, v in values.items() if k in known})
 
@@ -52,7 +69,8 @@ def make_world(node: Node) -> HumanoidWorld:
     c = world.config
     node.get_logger().info(
         f'PyBullet world: {c.urdf_path}, physics_step {c.physics_step} s x {c.physics_steps}, '
-        f'payload {c.payload_mass} kg at {list(c.payload_offset)} m in {c.ee_link}')
+        f'payload {c.payload_mass} kg at {list(c.payload_offset)} m in {c.ee_link}'
+    )
     return world
 
 

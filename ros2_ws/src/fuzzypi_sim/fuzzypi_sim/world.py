@@ -27,6 +27,18 @@ API (what ``sim_node`` and the in-process batch runner both drive)::
     arm reaches or carries a load. Nothing else holds the robot up: if it falls, it falls
     (``state().fallen``).
 
+  - gearbox friction (``joint_friction``, the ankles by default): PyBullet's velocity motor with
+    target 0 and max force = the friction torque, an implicit constraint that resists motion up
+    to that torque. It damps the slow whole-body sway that the ankles' small kd cannot.
+
+  The damping terms of the waist and both arms (``kv``, ``kd``) are discretised implicitly
+  (backward Euler), as a discrete-time servo designed for its plant is: they act as
+  ``D_eff = D (M_u + dt D)^-1 M_u``, with ``M_u`` the upper-body block of PyBullet's joint-space
+  mass matrix (refreshed every control period) and ``D`` the diagonal of gains. On heavy joints
+  this is the nominal gain; on the light wrists it caps the loop bandwidth near 1/dt instead of
+  letting an explicit 1 ms step chatter. The legs keep explicit damping (their feet are on the
+  ground, which the mass matrix does not know).
+
   Commands beyond a joint's velocity limit are clamped; wrong length or non-finite values raise
   :class:`~fuzzypi_sim.errors.CommandError` (drivers check commands with
   :func:`fuzzypi_sim.commands.check_command` first).
@@ -100,6 +112,11 @@ DEFAULT_HOLD_POSTURE = {
     'r_ankle_roll': 0.0,
 }
 
+# Coulomb friction of the gearboxes [N m], by joint name without its l_/r_ prefix. It is what
+# damps the slow whole-body sway on the ankles: their explicit kd must stay small, since a foot
+# that lifts has almost no inertia beyond the joint.
+DEFAULT_JOINT_FRICTION = {'ankle_pitch': 2.0, 'ankle_roll': 2.0}
+
 # PD gains (kp N m/rad, kd N m s/rad) of the holding servos, by joint name without its l_/r_
 # prefix. Legs: stiff enough to stand with margin over gravity's toppling stiffness m g h
 # (about 650 N m/rad at the ankles) yet soft enough that the torso leans by a degree or two when
@@ -111,8 +128,8 @@ DEFAULT_HOLD_GAINS = {
     'hip_roll': (3000.0, 100.0),
     'hip_pitch': (2000.0, 100.0),
     'knee_pitch': (3000.0, 100.0),
-    'ankle_pitch': (1500.0, 100.0),
-    'ankle_roll': (2500.0, 100.0),
+    'ankle_pitch': (1500.0, 8.0),
+    'ankle_roll': (2500.0, 8.0),
     'shoulder_pitch': (300.0, 5.0),
     'shoulder_roll': (300.0, 5.0),
     'shoulder_yaw': (100.0, 1.0),
@@ -144,17 +161,21 @@ class WorldConfig:
     initial_arm: tuple[float, ...] = (-0.35, -0.10, 0.0, -1.30, 0.0, 0.0, -0.25)
     hold_posture: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_HOLD_POSTURE))
     # Arm velocity servos, per arm joint: proportional [N m s/rad] and integral [N m/rad] gains.
-    arm_kv: tuple[float, ...] = (60.0, 60.0, 12.0, 25.0, 3.0, 3.0, 3.0)
-    arm_ki: tuple[float, ...] = (3000.0, 3000.0, 600.0, 1500.0, 300.0, 300.0, 300.0)
+    # for ~40 rad/s and damping ~0.7 with the 5 kg tool (stiffer and better damped without).
+    arm_kv: tuple[float, ...] = (130.0, 75.0, 60.0, 60.0, 1.0, 8.0, 8.0)
+    arm_ki: tuple[float, ...] = (4000.0, 2200.0, 1700.0, 1800.0, 30.0, 240.0, 240.0)
     hold_gains: Mapping[str, tuple[float, float]] = field(
         default_factory=lambda: dict(DEFAULT_HOLD_GAINS)
+    )
+    joint_friction: Mapping[str, float] = field(
+        default_factory=lambda: dict(DEFAULT_JOINT_FRICTION)
     )
     payload_mass: float = 0.0
     payload_offset: tuple[float, float, float] = (0.0, 0.0, -0.05)  # in the ee_link frame [m]
     payload_radius: float = 0.05  # solid sphere [m]
     friction: float = 1.0
     solver_iterations: int = 50
-    settle_time: float = 2.0  # sim time the servos hold before step 0 [s]
+    settle_time: float = 4.0  # sim time the servos hold before step 0 [s]
     gyro_noise: float = 0.0  # std of white noise added to the IMU angular velocity [rad/s]
     accel_noise: float = 0.0  # std of white noise added to the IMU acceleration [m/s^2]
     noise_seed: int = 0
@@ -329,8 +350,11 @@ class HumanoidWorld:
         self._tau = np.zeros(len(self._movable))
         self._place_on_ground()
         zero = np.zeros(len(self._arm))
-        for _ in range(round(cfg.settle_time / cfg.physics_step)):
+        for i in range(round(cfg.settle_time / cfg.physics_step)):
+            if i % cfg.physics_steps == 0:
+                self._update_damping()
             self._physics_step(zero)
+        self._update_damping()
         self._v_prev = self._torso_kinematics()[2]
         return self.state()
 
@@ -389,6 +413,8 @@ class HumanoidWorld:
                 raise SimConfigError(f'no hold_gains entry for joint {name!r} (or {key!r})')
             self._kp[i], self._kd[i] = cfg.hold_gains[key]
         self._kv = np.array(cfg.arm_kv)
+        self._damping = self._kd.copy()  # kd of the holding joints, kv of the arm joints
+        self._damping[self._arm] = self._kv
         self._ki = np.array(cfg.arm_ki)
         self._integral_limit = self.effort_limits[self._arm] / self._ki
         self.velocity_limits = self.velocity_limits_all[self._arm]
@@ -403,16 +429,38 @@ class HumanoidWorld:
                 lateralFriction=cfg.friction,
                 physicsClientId=c,
             )
-        # Disable PyBullet's default velocity motors: all actuation is the torques we apply.
+        # PyBullet's velocity motors, target 0: with max force = the joint's friction they are
+        # its Coulomb friction (an implicit constraint, resisting motion up to that torque); on
+        # every other joint force 0 disables them. All actuation is the torques we apply.
+        friction = [self._by_key(cfg.joint_friction, n, 0.0) for n in self.joint_names]
+        if min(friction) < 0:
+            raise SimConfigError(f'joint_friction must be >= 0 N m, got {cfg.joint_friction}')
         pb.setJointMotorControlArray(
-            self.body, movable, pb.VELOCITY_CONTROL, forces=[0.0] * len(movable), physicsClientId=c
+            self.body,
+            movable,
+            pb.VELOCITY_CONTROL,
+            targetVelocities=[0.0] * len(movable),
+            forces=friction,
+            physicsClientId=c,
         )
         self._upper_body = self._subtree(infos, cfg.base_link)
+        # Implicit damping for the joints moving torso-subtree links (waist, both arms). The legs
+        # keep explicit damping: with the feet on the ground their joints move the whole body,
+        # whose inertia the joint-space mass matrix (no contacts) does not see.
+        self._implicit = np.array([i for i, j in enumerate(movable) if j in self._upper_body])
+        self._damping_eff = np.diag(self._damping)
         dyn = [pb.getDynamicsInfo(self.body, j, physicsClientId=c) for j in self._upper_body]
         self._ub_mass = np.array([d[0] for d in dyn])
         self._ub_inertia = np.array([d[2] for d in dyn])
         self.torso_index = self.link_index[cfg.base_link]
         self.ee_index = self.link_index[cfg.ee_link]
+
+    @staticmethod
+    def _by_key(table: Mapping, name: str, default=None):
+        """``table[name]``, else ``table[name without its l_/r_ prefix]``, else ``default``."""
+        if name in table:
+            return table[name]
+        return table.get(name.split('_', 1)[1], default)
 
     def _subtree(self, infos: list, root: str) -> list[int]:
         """Link indices of ``root`` and all its descendants (PyBullet numbers parents first)."""
@@ -438,20 +486,34 @@ class HumanoidWorld:
         )
 
     # ---- stepping -----------------------------------------------------------------------------
+    def _update_damping(self) -> None:
+        """Implicitly discretised upper-body damping D (M_u + dt D)^-1 M_u at this posture."""
+        c = self._client
+        q = [s[0] for s in pb.getJointStates(self.body, self._movable, physicsClientId=c)]
+        m = np.array(pb.calculateMassMatrix(self.body, q, physicsClientId=c))
+        u = self._implicit
+        m_u = m[np.ix_(u + 6, u + 6)]  # the floating base's 6 DoF come first
+        d = np.diag(self._damping[u])
+        self._damping_eff[np.ix_(u, u)] = d @ np.linalg.solve(
+            m_u + self.config.physics_step * d, m_u
+        )
+
     def _physics_step(self, q_dot_cmd: np.ndarray) -> None:
         c = self._client
         states = pb.getJointStates(self.body, self._movable, physicsClientId=c)
         q = np.fromiter((s[0] for s in states), float, len(states))
         qd = np.fromiter((s[1] for s in states), float, len(states))
-        tau = self._kp * (self._q0 - q) - self._kd * qd
         arm = self._arm
+        target = np.zeros(len(qd))
+        target[arm] = q_dot_cmd
         err = q_dot_cmd - qd[arm]
+        tau = self._kp * (self._q0 - q) + self._damping_eff @ (target - qd)
         self._integral = np.clip(
             self._integral + err * self.config.physics_step,
             -self._integral_limit,
             self._integral_limit,
         )
-        tau[arm] = self._kv * err + self._ki * self._integral
+        tau[arm] += self._ki * self._integral
         tau = np.clip(tau, -self.effort_limits, self.effort_limits)
         pb.setJointMotorControlArray(
             self.body, self._movable, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=c
@@ -468,6 +530,7 @@ class HumanoidWorld:
             raise CommandError(f'arm command must be finite, got {cmd.tolist()}')
         cmd = np.clip(cmd, -self.velocity_limits, self.velocity_limits)
         self._v_prev = self._torso_kinematics()[2]
+        self._update_damping()
         for _ in range(self.config.physics_steps):
             self._physics_step(cmd)
         self._step += 1

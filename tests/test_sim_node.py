@@ -1,0 +1,263 @@
+"""sim_node over real DDS: lockstep stepping, determinism, bad commands, resend, reset, watchdog.
+
+Each test starts the real node process (tests/graph.py) and drives it from an rclpy peer in the
+test process, exactly as ik_node would: one command per /joint_states message.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from fuzzypi_sim.world import ARM_JOINTS, HumanoidWorld, WorldConfig
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
+from graph import NodeProcess, wait_until
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+
+pytestmark = pytest.mark.graph
+
+QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+PERIOD_NS = 4_000_000
+PARAMS = ['--params-file', 'config/robot.yaml', '--params-file', 'config/sim.yaml']
+
+
+def driver_args(**overrides: object) -> list[str]:
+    args = ['--ros-args', *PARAMS]
+    for key, value in overrides.items():
+        args += ['-p', f'{key}:={value}']
+    return args
+
+
+def step_of(msg) -> int:
+    ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+    assert ns % PERIOD_NS == 0, ns
+    return ns // PERIOD_NS
+
+
+def sine_commands(step: int) -> list[float]:
+    """A deterministic, every-joint command: what a controller might send."""
+    t = step * 0.004
+    return [0.4 * math.sin(2 * t + i) for i in range(7)]
+
+
+class Peer:
+    """The controller side of the graph, in the test process, on its own rclpy context."""
+
+    def __init__(self, policy: Callable[[int], list | None] | None = None) -> None:
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node(f'sim_test_peer_{os.getpid()}', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.policy = policy
+        self.pub = self.node.create_publisher(Float64MultiArray, '/arm_controller/commands', QOS)
+        self.joint_states: list[JointState] = []
+        self.momenta: list[Vector3Stamped] = []
+        self.poses: list[PoseStamped] = []
+        self.diagnostics: list[DiagnosticArray] = []
+        n = self.node
+        n.create_subscription(JointState, '/joint_states', self._on_joints, QOS)
+        n.create_subscription(Vector3Stamped, '/torso/angular_momentum', self.momenta.append, QOS)
+        n.create_subscription(PoseStamped, '/torso/pose', self.poses.append, QOS)
+        n.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics.append, 10)
+
+    def _on_joints(self, msg: JointState) -> None:
+        self.joint_states.append(msg)
+        if self.policy is not None:
+            command = self.policy(step_of(msg))
+            if command is not None:
+                self.send(command)
+
+    def send(self, values: list[float]) -> None:
+        self.pub.publish(Float64MultiArray(data=[float(v) for v in values]))
+
+    def spin_until(self, predicate: Callable[[], bool], timeout: float, what: str) -> None:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return
+            self.executor.spin_once(timeout_sec=0.05)
+        raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+
+    def steps(self) -> list[int]:
+        return [step_of(m) for m in self.joint_states]
+
+    def counters(self) -> dict[str, str]:
+        if not self.diagnostics:
+            return {}
+        return {kv.key: kv.value for kv in self.diagnostics[-1].status[0].values}
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+    def __enter__(self) -> Peer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def run_lockstep(policy, exe: str = 'sim_node', timeout: float = 60.0, **params):
+    """Run a driver to its stop_after with ``policy`` answering; return (peer msgs, log)."""
+    with Peer(policy) as peer, NodeProcess('fuzzypi_sim', exe, driver_args(**params)) as node:
+        peer.spin_until(lambda: not node.alive(), timeout, f'{exe} to finish')
+        assert node.proc.returncode == 0, node.output()
+        return peer, node.output()
+
+
+def test_lockstep_answers_each_step_once_and_stops_after():
+    peer, log = run_lockstep(lambda k: [0.0] * 7, stop_after=0.2)
+    assert peer.steps() == list(range(51))  # steps 0..50, each once, in order
+    assert [step_of(m) for m in peer.momenta] == list(range(51))
+    assert peer.joint_states[0].name[:1] and set(ARM_JOINTS) <= set(peer.joint_states[0].name)
+    assert 'finished: sim_time=0.200' in log
+    assert 'unexpected=0' in log
+
+
+def test_two_lockstep_runs_are_bit_identical_and_equal_the_in_process_world():
+    runs = []
+    for _ in range(2):
+        peer, _ = run_lockstep(sine_commands, stop_after=0.2)
+        runs.append(np.array([m.position for m in peer.joint_states]))
+    assert np.array_equal(runs[0], runs[1])
+    # The node adds nothing to the physics: the in-process world with the defaults that
+    # config/sim.yaml repeats gives the very same numbers.
+    with HumanoidWorld(WorldConfig()) as world:
+        states = [world.state()] + [world.step(sine_commands(k)) for k in range(50)]
+    assert np.array_equal(runs[0], np.array([s.positions for s in states]))
+
+
+def test_bad_commands_are_rejected_counted_and_still_answer_the_step():
+    bad = {
+        2: [0.0] * 6,  # wrong length
+        3: [0.0] * 8,
+        4: [math.nan] + [0.0] * 6,  # non-finite
+        5: [0.0, math.inf, 0.0, 0.0, 0.0, 0.0, 0.0],
+        6: [0.0, 0.0, 0.0, -100.0, 0.0, 0.0, 0.0],  # beyond the elbow's 3 rad/s: clamped
+    }
+
+    def policy(step: int):
+        if step == 8:
+            peer.send([0.0] * 7)  # answer step 8 twice: the second is not expected
+        return bad.get(step, [0.0] * 7)
+
+    with (
+        Peer(policy) as peer,
+        NodeProcess('fuzzypi_sim', 'sim_node', driver_args(stop_after=0.2)) as node,
+    ):
+        peer.spin_until(lambda: not node.alive(), 30.0, 'sim_node to finish')
+        assert node.proc.returncode == 0
+        log = node.output()
+    assert peer.steps() == list(range(51))  # every rejected command still answered its step
+    elbow = peer.joint_states[0].name.index('r_elbow_pitch')
+    arm = [peer.joint_states[0].name.index(j) for j in ARM_JOINTS]
+    for step in (3, 4, 5, 6):  # states after rejected commands: the arm held still
+        assert np.abs(np.array(peer.joint_states[step].velocity)[arm]).max() < 0.05
+    assert -3.05 < peer.joint_states[7].velocity[elbow] < -1.0  # clamped to the 3 rad/s limit
+    assert 'wrong_length=2 non_finite=2' in log and 'clamped=1' in log
+    assert 'unexpected=1' in log
+    assert 'rejected arm command' in log
+
+
+def test_unanswered_step_is_published_again():
+    answered_once = set()
+
+    def policy(step: int):
+        if step == 3 and step not in answered_once:
+            answered_once.add(step)
+            return None  # drop the first answer to step 3
+        return [0.0] * 7
+
+    peer, log = run_lockstep(policy, stop_after=0.04, lockstep_resend_timeout=0.3)
+    assert peer.steps() == [0, 1, 2, 3, 3, 4, 5, 6, 7, 8, 9, 10]
+    assert 'no command for step 3 within 0.3 s, publishing it again' in log
+    assert peer.joint_states[3].position == peer.joint_states[4].position  # the same state
+
+
+def test_a_late_answer_and_its_repeat_do_not_shift_the_lockstep_pipeline():
+    def policy(step: int):
+        if step == 3 and not late:
+            late.append(step)
+            time.sleep(0.5)  # answer after the sim already published step 3 again
+        return sine_commands(step)
+
+    late: list[int] = []
+    peer, log = run_lockstep(policy, stop_after=0.08, lockstep_resend_timeout=0.3)
+    assert 'publishing it again' in log and 'unexpected=1' in log
+    steps = peer.steps()
+    assert steps[:5] == [0, 1, 2, 3, 3] and steps[5:] == list(range(4, 21))
+    positions = [m.position for i, m in enumerate(peer.joint_states) if i != 4]
+    with HumanoidWorld(WorldConfig()) as world:  # every step got its own answer, once
+        states = [world.state()] + [world.step(sine_commands(k)) for k in range(20)]
+    assert np.array_equal(np.array(positions), np.array([s.positions for s in states]))
+
+
+def test_reset_service_restores_the_initial_stance():
+    with (
+        Peer(lambda k: [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]) as peer,
+        NodeProcess('fuzzypi_sim', 'sim_node', driver_args()) as node,
+    ):
+        peer.spin_until(lambda: len(peer.joint_states) > 30, 30.0, 'steps')
+        client = peer.node.create_client(Trigger, '/sim_node/reset')
+        assert client.wait_for_service(timeout_sec=10.0)
+        peer.policy = None  # hold the graph while resetting
+        before = len(peer.joint_states)
+        future = client.call_async(Trigger.Request())
+        peer.spin_until(future.done, 10.0, 'the reset answer')
+        assert future.result().success, future.result().message
+        peer.spin_until(lambda: len(peer.joint_states) > before, 5.0, 'the state after reset')
+        first, last_before, after = (
+            peer.joint_states[0],
+            peer.joint_states[before - 1],
+            peer.joint_states[-1],
+        )
+        assert after.position == first.position  # bit-identical to the very first stance
+        assert step_of(after) > step_of(last_before)  # stamps keep going forward
+        assert node.alive()
+
+
+def test_realtime_watchdog_zeroes_the_arm_when_commands_stop():
+    with (
+        Peer() as peer,
+        NodeProcess(
+            'fuzzypi_sim', 'sim_node', driver_args(mode='realtime', command_timeout=0.2)
+        ) as node,
+    ):
+        peer.spin_until(lambda: len(peer.joint_states) > 5, 30.0, 'realtime states')
+        elbow = peer.joint_states[0].name.index('r_elbow_pitch')
+        until = time.monotonic() + 1.0
+        while time.monotonic() < until:  # 0.5 rad/s on the elbow at ~50 Hz for 1 s
+            peer.send([0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0])
+            peer.executor.spin_once(timeout_sec=0.02)
+        moving = peer.joint_states[-1].velocity[elbow]
+        stopped_at = len(peer.joint_states)
+        wait_start = time.monotonic()
+        peer.spin_until(lambda: time.monotonic() - wait_start > 0.8, 5.0, 'time')
+        assert len(peer.joint_states) > stopped_at + 20  # realtime keeps stepping
+        held = peer.joint_states[-1].velocity[elbow]
+        assert node.alive()
+        log = node.output()
+    assert moving == pytest.approx(0.5, abs=0.05)
+    assert abs(held) < 0.02
+    assert 'watchdog: no valid command for 0.2 s' in log
+
+
+def test_negative_watchdog_timeout_is_refused_at_start():
+    with NodeProcess(
+        'fuzzypi_sim', 'sim_node', driver_args(mode='realtime', command_timeout=-1.0)
+    ) as node:
+        wait_until(lambda: not node.alive(), 30.0, 'sim_node to refuse')
+        assert node.proc.returncode != 0
+        assert 'command_timeout must be >= 0' in node.output()
