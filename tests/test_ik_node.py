@@ -16,6 +16,8 @@ from fuzzypi_control.kinematics import ArmKinematics, matrix_from_pose
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from graph import CONFIG, NodeProcess, wait_until
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -250,3 +252,42 @@ def test_command_in_a_foreign_frame_is_rejected_with_zero(graph):
     probe.send_cmd(80, [0.0, 0.0, 0.05], frame='torso')
     assert probe.next_cmd(before) == [0.0] * 7
     assert node.alive()
+
+
+def test_parameters_are_validated_at_run_time(graph):
+    probe, _ = graph
+    client = AsyncParameterClient(probe.node, 'ik_node')
+    assert client.wait_for_services(timeout_sec=10.0)
+
+    def set_params(params):
+        future = client.set_parameters(params)
+        wait_until(future.done, 10.0, 'the set_parameters answer')
+        return future.result().results
+
+    bad = set_params([Parameter('singularity_lower', value=80.0)])
+    assert not bad[0].successful and 'greater than' in bad[0].reason
+    fixed = set_params([Parameter('urdf_path', value='urdf/other.urdf')])
+    assert not fixed[0].successful and 'restart' in fixed[0].reason
+    ok = set_params([Parameter('jla_gain', value=0.0)])
+    assert ok[0].successful
+    try:
+        probe.send_state(90)
+        probe.ee_at(90)
+        before = probe.n_cmds()
+        v_world = np.array([0.0, 0.04, 0.0])
+        probe.send_cmd(90, v_world)
+        got = np.array(probe.next_cmd(before))
+        R = matrix_from_pose(*TORSO)[:3, :3]
+        cfg = IKConfig.from_mapping({**IK_PARAMS, 'jla_gain': 0.0})
+        expected = IKSolver(KIN, cfg).solve(Q, R.T @ v_world, ROBOT['control_period']).qdot
+        assert np.abs(got - expected).max() <= 1e-12
+    finally:
+        assert set_params([Parameter('jla_gain', value=IK_PARAMS['jla_gain'])])[0].successful
+
+
+def test_a_bad_model_stops_the_node_with_a_clear_error(ros):
+    args = [*ARGS, '-p', 'ik_node:ee_link:=r_no_such_link']
+    with NodeProcess('fuzzypi_control', 'ik_node', args) as node:
+        wait_until(lambda: not node.alive(), 30.0, 'ik_node to exit')
+        assert node.proc.returncode == 2
+        assert "cannot start: ee_link 'r_no_such_link' is not a link" in node.output()

@@ -26,15 +26,16 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, TwistStamped
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from fuzzypi_control.ik import IKConfig, IKInputError, IKSolver, IKStatus
+from fuzzypi_control.ik import IKConfig, IKConfigError, IKInputError, IKSolver, IKStatus
 from fuzzypi_control.kinematics import (
     ArmKinematics,
     KinematicsError,
@@ -77,7 +78,12 @@ class IKNode(Node):
         joints = list(d('arm_joints', ['']).value)
         self.dt = float(d('control_period', 0.004).value)
         cmd_topic = d('cmd_topic', '/fuzzy_pi/cmd_vel').value
-        self.cmd_timeout = float(d('cmd_timeout', 0.0).value)
+        loose = ParameterDescriptor(dynamic_typing=True)
+        self.cmd_timeout = float(d('cmd_timeout', 0.0, loose).value)
+        if not self.cmd_timeout >= 0:
+            raise IKConfigError(f'cmd_timeout must be >= 0 (0 disables it), not {self.cmd_timeout}')
+        if not self.dt > 0:
+            raise IKConfigError(f'control_period must be > 0, not {self.dt}')
         self.kin = ArmKinematics.from_urdf(_resolve(urdf), base, ee, joints)
         self.solver = IKSolver(self.kin, self._ik_config())
         self.joints = self.kin.joint_names
@@ -96,15 +102,10 @@ class IKNode(Node):
         self.create_subscription(JointState, '/joint_states', self._on_joint_state, QOS)
         self.create_subscription(PoseStamped, '/torso/pose', self._on_torso_pose, QOS)
         self.create_subscription(TwistStamped, cmd_topic, self._on_command, QOS)
-        if self.cmd_timeout > 0:
-            # Wall clock on purpose: the timeout is about arrivals, and sim time stops with them.
-            self.create_timer(
-                min(self.cmd_timeout / 4, 0.05),
-                self._check_timeout,
-                clock=Clock(clock_type=ClockType.STEADY_TIME),
-            )
-        elif self.cmd_timeout < 0:
-            raise ValueError(f'cmd_timeout must be >= 0 (0 disables it), not {self.cmd_timeout}')
+        # Wall clock on purpose: the timeout is about arrivals, and sim time stops with them.
+        # 20 ms resolution: a 0.1 s timeout fires within 0.12 s.
+        self.create_timer(0.02, self._check_timeout, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         c = self.solver.config
         self.get_logger().info(
             f'IK on {base} -> {ee} ({len(self.joints)} joints), '
@@ -123,6 +124,35 @@ class IKNode(Node):
                 default = [0.0]
             params[f.name] = self.declare_parameter(f.name, default, loose).value
         return IKConfig.from_mapping(params)
+
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        """IK parameters and cmd_timeout may change at run time (validated as a whole); the robot
+        model and the topics are read at start only."""
+        ik_fields = {f.name for f in fields(IKConfig)}
+        ik_changes, timeout = {}, self.cmd_timeout
+        for p in params:
+            if p.name in ik_fields:
+                ik_changes[p.name] = p.value
+            elif p.name == 'cmd_timeout':
+                try:
+                    timeout = float(p.value)
+                except (TypeError, ValueError):
+                    return SetParametersResult(successful=False, reason='cmd_timeout: a number')
+                if not timeout >= 0:
+                    return SetParametersResult(successful=False, reason='cmd_timeout must be >= 0')
+            elif p.name != 'use_sim_time':
+                return SetParametersResult(
+                    successful=False, reason=f'{p.name} is read at start; restart ik_node'
+                )
+        if ik_changes:
+            current = {f: self.get_parameter(f).value for f in ik_fields}
+            try:
+                solver = IKSolver(self.kin, IKConfig.from_mapping({**current, **ik_changes}))
+            except IKConfigError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+            self.solver = solver
+        self.cmd_timeout = timeout
+        return SetParametersResult(successful=True)
 
     # ------------------------------------------------------------------ inputs
     def _on_joint_state(self, msg: JointState) -> None:
@@ -244,7 +274,7 @@ class IKNode(Node):
         self._publish_command(np.zeros(len(self.joints)))
 
     def _check_timeout(self) -> None:
-        if self._last_cmd_arrival is None:
+        if self.cmd_timeout <= 0 or self._last_cmd_arrival is None:
             return
         if time.monotonic() - self._last_cmd_arrival > self.cmd_timeout:
             self._last_cmd_arrival = None  # zero once, then quiet until the next command
@@ -261,7 +291,7 @@ class IKNode(Node):
             store.popitem(last=False)
 
 
-def main(args: list[str] | None = None) -> None:
+def main(args: list[str] | None = None) -> int:
     rclpy.init(args=args)
     node = None
     try:
@@ -269,11 +299,15 @@ def main(args: list[str] | None = None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except (KinematicsError, IKConfigError) as exc:  # a bad robot model or parameter
+        rclpy.logging.get_logger('ik_node').fatal(f'cannot start: {exc}')
+        return 2
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+    return 0
 
 
 if __name__ == '__main__':
-    main()
+    raise SystemExit(main())
