@@ -14,7 +14,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from fuzzypi_sim.world import ARM_JOINTS, HumanoidWorld, WorldConfig
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from graph import NodeProcess, wait_until
@@ -261,3 +261,25 @@ def test_negative_watchdog_timeout_is_refused_at_start():
         wait_until(lambda: not node.alive(), 30.0, 'sim_node to refuse')
         assert node.proc.returncode != 0
         assert 'command_timeout must be >= 0' in node.output()
+
+
+def test_a_fall_is_reported_on_diagnostics_and_ends_the_run_with_an_error_code():
+    with (
+        Peer(lambda k: [0.0] * 7) as peer,
+        NodeProcess(
+            'fuzzypi_sim',
+            'sim_node',
+            driver_args(
+                stop_after=10.0,
+                settle_time=0.0,
+                **{'hold_gains.knee_pitch': '[0.0, 0.0]', 'hold_gains.hip_pitch': '[0.0, 0.0]'},
+            ),
+        ) as node,
+    ):
+        peer.spin_until(lambda: not node.alive(), 60.0, 'sim_node to stop after the fall')
+        log = node.output()
+        assert node.proc.returncode == 3, log
+    assert 'the robot fell at sim_time=' in log
+    fallen = [s for d in peer.diagnostics for s in d.status if s.message == 'fallen']
+    assert fallen and fallen[0].level == DiagnosticStatus.ERROR
+    assert peer.steps()[-1] < 2500  # stopped stepping long before stop_after
