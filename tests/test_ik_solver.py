@@ -385,3 +385,23 @@ def test_config_from_the_node_yaml():
     ).velocity_limits == (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0)
     with pytest.raises(IKConfigError, match='jla_gain'):
         IKConfig.from_mapping({'jla_gain': 'high'})
+
+
+ARM = ArmKinematics.from_urdf(TEST_ARM, ROBOT['base_link'], ROBOT['ee_link'], ROBOT['arm_joints'])
+ARM_SOLVER = IKSolver(ARM, IKConfig(jla_gain=1.0))
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    u=st.lists(st.floats(0.0, 1.0), min_size=7, max_size=7),
+    x=st.lists(st.floats(-3.0, 3.0), min_size=3, max_size=3),
+    dt=st.floats(1e-4, 0.05),
+)
+def test_property_holds_on_another_seven_dof_chain(u, x, dt):
+    """The same guarantees on the deliberately awkward test arm of tests/data."""
+    lo, hi = ARM.limits.lower, ARM.limits.upper
+    q = lo + np.asarray(u) * (hi - lo)
+    r = ARM_SOLVER.solve(q, np.asarray(x), dt)
+    assert np.all(np.abs(r.qdot) <= ARM_SOLVER.vmax * (1 + 1e-12))
+    q_next = q + r.qdot * dt
+    assert np.all(q_next >= lo - 1e-12) and np.all(q_next <= hi + 1e-12)

@@ -222,3 +222,14 @@ def test_bad_models_and_arguments_fail_loudly():
         kin.fk([0, 0, math.nan, 0, 0, 0, 0])
     with pytest.raises(KinematicsError, match='not a rotation'):
         matrix_from_pose([0, 0, 0], [0, 0, 0, 0])
+
+
+def test_world_jacobian_is_the_base_jacobian_moved_by_the_torso_pose():
+    kin = load(TEST_ARM)
+    T_wt = matrix_from_pose([0.3, 0.1, 1.0], [0.1, -0.2, 0.3, 0.9])
+    for q in random_configs(kin, 20, seed=13):
+        Js = mr.JacobianSpace(kin.Slist, q)
+        assert np.allclose(kin.jacobian_world(q, T_wt), mr.Adjoint(T_wt) @ Js, atol=1e-12)
+        assert np.allclose(
+            kin.fk_world(q, T_wt), T_wt @ mr.FKinSpace(kin.M, kin.Slist, q), atol=1e-12
+        )
