@@ -105,8 +105,8 @@ def stamp(step: int, period_ns: int) -> Time:
 class DriverNode(Node):
     """A robot driver node around one plant; ``make_plant(node)`` declares its own parameters."""
 
-    def __init__(self, name: str, make_plant: Callable[[Node], Plant]) -> None:
-        super().__init__(name)
+    def __init__(self, name: str, make_plant: Callable[[Node], Plant], **node_kwargs) -> None:
+        super().__init__(name, **node_kwargs)
         self.params = self._declare_driver_params()
         self.plant = make_plant(self)
         p = self.params
