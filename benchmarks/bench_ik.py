@@ -106,7 +106,7 @@ def run() -> list[BenchResult]:
             'pinocchio FK+Jacobian',
             t_pin_kin,
             '',
-            'kinematics only (PoE batched Rodrigues + log-depth scan)',
+            'kinematics only (PoE: batched Rodrigues, then the products of eq. 1)',
         ),
         BenchResult(
             'ik_solver_solve_full',

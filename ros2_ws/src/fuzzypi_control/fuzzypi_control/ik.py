@@ -281,9 +281,11 @@ def uniform_scale_into_bounds(
 ) -> tuple[float, int]:
     """Largest ``c`` in [0, 1] with ``lo <= c qdot <= hi`` (needs ``lo <= 0 <= hi``), and the index
     of the joint that limits it (-1 if none)."""
-    ratio = np.ones_like(qdot)
     over = qdot > hi
     under = qdot < lo
+    if not (over.any() or under.any()):  # the common case
+        return 1.0, -1
+    ratio = np.ones_like(qdot)
     ratio[over] = hi[over] / qdot[over]
     ratio[under] = lo[under] / qdot[under]
     j = int(np.argmin(ratio))

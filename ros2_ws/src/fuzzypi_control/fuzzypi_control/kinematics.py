@@ -287,7 +287,6 @@ class ArmKinematics:
         self._B = np.zeros((n, 4, 4))
         self._B[:, :3, :3] = K2
         self._B[:, :3, 3] = -(K2 @ P[:, :, None])[:, :, 0]
-        self._I4 = np.eye(4)
         # Axis (w, 0) and point (p, 1) of every joint in homogeneous coordinates, as columns.
         self._WP4 = np.zeros((n, 4, 2))
         self._WP4[:, :3, 0] = W
@@ -298,13 +297,27 @@ class ArmKinematics:
         eps[0, 1, 2] = eps[1, 2, 0] = eps[2, 0, 1] = 1.0
         eps[0, 2, 1] = eps[2, 1, 0] = eps[1, 0, 2] = -1.0
         self._EPS = eps.transpose(2, 0, 1).reshape(3, 9)
-        # Scan buffers: index 0 is the identity, index i the product of the first i exponentials.
-        self._scan = [np.zeros((n + 1, 4, 4)) for _ in range(2)]
-        for buf in self._scan:
-            buf[0] = np.eye(4)
-        self._s = np.empty((n, 1, 1))
-        self._c = np.empty((n, 1, 1))
-        self._tmp = np.empty((n, 4, 4))
+        # exp(xi_i q_i) = [1, sin q_i, 1 - cos q_i] @ [I; A_i; B_i] (flattened): one batched
+        # product builds all n exponentials. _coef holds the three factors per joint.
+        self._IAB = np.stack(
+            [
+                np.tile(np.eye(4).reshape(16), (n, 1)),
+                self._A.reshape(n, 16),
+                self._B.reshape(n, 16),
+            ],
+            axis=1,
+        )  # (n,3,16)
+        self._coef = np.ones((n, 1, 3))
+        self._sin = self._coef[:, 0, 1]
+        self._cos = self._coef[:, 0, 2]
+        self._G = np.zeros((n, 4, 4))
+        self._G_flat = self._G.reshape(n, 1, 16)
+        # Prefix products: _prefix[0] = I, _prefix[i] = product of the first i exponentials; the
+        # per-matrix views are built once (indexing a view per call costs as much as the product).
+        self._prefix = np.zeros((n + 1, 4, 4))
+        self._prefix[0] = np.eye(4)
+        self._pre_views = [self._prefix[i] for i in range(n + 1)]
+        self._G_views = [self._G[i] for i in range(n)]
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -404,28 +417,18 @@ class ArmKinematics:
     def _prefixes(self, q: np.ndarray) -> np.ndarray:
         """Return P with ``P[i] = exp(xi_1^ q_1) ... exp(xi_i^ q_i)`` for i = 0..n (P[0] = I).
 
-        The exponentials are built in one batched Rodrigues expression and multiplied with a
-        log-depth (Hillis-Steele) scan: 3 batched products for n <= 7 instead of n sequential
-        ones. The returned array is an internal buffer (this object is not thread-safe).
+        The exponentials come from one batched Rodrigues product, then n 4x4 products in the
+        order of eq. 1. The returned array is an internal buffer (this object is not
+        thread-safe).
         """
-        n = self.n
-        G, B = self._scan
-        np.sin(q, out=self._s[:, 0, 0])
-        np.cos(q, out=self._c[:, 0, 0])
-        np.subtract(1.0, self._c, out=self._c)
-        g = G[1:]
-        np.multiply(self._s, self._A, out=g)
-        np.multiply(self._c, self._B, out=self._tmp)
-        g += self._tmp
-        g += self._I4
-        src, dst = G, B
-        step = 1
-        while step <= n:
-            dst[: step + 1] = src[: step + 1]
-            np.matmul(src[:-step], src[step:], out=dst[step:])
-            src, dst = dst, src  # the exponentials in G are not needed after the first step
-            step *= 2
-        return src
+        np.sin(q, out=self._sin)
+        np.cos(q, out=self._cos)
+        np.subtract(1.0, self._cos, out=self._cos)
+        np.matmul(self._coef, self._IAB, out=self._G_flat)
+        pre, G, mm = self._pre_views, self._G_views, np.matmul
+        for i in range(self.n):
+            mm(pre[i], G[i], out=pre[i + 1])
+        return self._prefix
 
     def _frames(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(g_st(q), axes 3xn, points 3xn)``: each joint axis and a point on it, moved by the
