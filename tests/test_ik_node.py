@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import rclpy
 import yaml
-from fuzzypi_control.ik import IKConfig, IKSolver
+from fuzzypi_control.ik import IKConfig, IKSolver, IKStatus
 from fuzzypi_control.kinematics import ArmKinematics, matrix_from_pose
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from graph import CONFIG, NodeProcess, wait_until
@@ -20,7 +20,7 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, Int8
 
 pytestmark = [pytest.mark.graph, pytest.mark.timeout(120)]
 
@@ -62,6 +62,8 @@ class Probe:
         self.node.create_subscription(
             Float64MultiArray, '/arm_controller/commands', self._on_cmd, QOS
         )
+        self.status: list[int] = []
+        self.node.create_subscription(Int8, '/ik_node/status', self._on_status, QOS)
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
@@ -70,6 +72,10 @@ class Probe:
     def _on_ee(self, msg) -> None:
         with self.lock:
             self.ee.append(msg)
+
+    def _on_status(self, msg) -> None:
+        with self.lock:
+            self.status.append(msg.data)
 
     def _on_cmd(self, msg) -> None:
         with self.lock:
@@ -291,3 +297,21 @@ def test_a_bad_model_stops_the_node_with_a_clear_error(ros):
         wait_until(lambda: not node.alive(), 30.0, 'ik_node to exit')
         assert node.proc.returncode == 2
         assert "cannot start: ee_link 'r_no_such_link' is not a link" in node.output()
+
+
+def test_status_reports_a_halt_at_the_singularity(graph):
+    """Arm hanging straight (elbow at its limit 0 is singular), commanded further down."""
+    probe, _ = graph
+    q = np.zeros(7)
+    q[JOINTS.index('r_elbow_pitch')] = -0.005
+    probe.send_state(100, q)
+    probe.ee_at(100)
+    with probe.lock:
+        seen = len(probe.status)
+    before = probe.n_cmds()
+    R = matrix_from_pose(*TORSO)[:3, :3]
+    probe.send_cmd(100, R @ np.array([0.0, 0.0, -0.1]))  # down along the arm, in the world
+    got = np.array(probe.next_cmd(before))
+    wait_until(lambda: len(probe.status) > seen, 5.0, 'a status message')
+    assert probe.status[seen] == IKStatus.HALT_FOR_SINGULARITY
+    assert np.linalg.norm(KIN.task_jacobian(q) @ got) <= 1e-3  # the hand stays put

@@ -5,7 +5,8 @@ Subscribes ``/joint_states`` (sensor_msgs/JointState, the arm joints picked by n
 world frame, linear = end-effector point velocity [m/s]; angular used only with ``full_pose``).
 Publishes ``/ee/pose`` (PoseStamped, world) for each joint state, once the torso pose of the same
 stamp is in, and ``/arm_controller/commands`` (std_msgs/Float64MultiArray, rad/s, ``arm_joints``
-order) for each command, solved by :class:`fuzzypi_control.ik.IKSolver` on the latest joint state.
+order) for each command, solved by :class:`fuzzypi_control.ik.IKSolver` on the latest joint state,
+with its :class:`fuzzypi_control.ik.IKStatus` on ``~/status`` (std_msgs/Int8).
 
 Lockstep rules: every input is answered; a stamp equal to the last one is recomputed (the sim may
 resend a step), a strictly older one is rejected. A rejected input (out-of-order, unknown or
@@ -33,7 +34,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, Int8
 
 from fuzzypi_control.ik import IKConfig, IKConfigError, IKInputError, IKSolver, IKStatus
 from fuzzypi_control.kinematics import (
@@ -99,6 +100,10 @@ class IKNode(Node):
 
         self._pub_pose = self.create_publisher(PoseStamped, '/ee/pose', QOS)
         self._pub_cmd = self.create_publisher(Float64MultiArray, '/arm_controller/commands', QOS)
+        # Why the arm moved slower than commanded, one per solved command (IKStatus values, as
+        # MoveIt Servo's ~/status): 0 ok, 1 velocity limit, 2 decelerating and 4 halted for a
+        # singularity, 3 a joint saturated at a position limit.
+        self._pub_status = self.create_publisher(Int8, '~/status', QOS)
         self.create_subscription(JointState, '/joint_states', self._on_joint_state, QOS)
         self.create_subscription(PoseStamped, '/torso/pose', self._on_torso_pose, QOS)
         self.create_subscription(TwistStamped, cmd_topic, self._on_command, QOS)
@@ -228,6 +233,7 @@ class IKNode(Node):
         if self.solver.config.full_pose:
             v = np.concatenate([v, R @ np.array([ang.x, ang.y, ang.z])])
         result = self.solver.solve(q, v, self.dt)
+        self._pub_status.publish(Int8(data=int(result.status)))
         if result.status != self._last_status:
             log = (
                 self.get_logger().info
