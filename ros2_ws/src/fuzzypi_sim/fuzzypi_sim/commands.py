@@ -93,6 +93,11 @@ class CommandWatchdog:
     def feed(self, now: float) -> None:
         self._last = now
 
+    @property
+    def fed(self) -> bool:
+        """Whether any command arrived yet."""
+        return self._last is not None
+
     def expired(self, now: float) -> bool:
         if self.timeout == 0:
             return False

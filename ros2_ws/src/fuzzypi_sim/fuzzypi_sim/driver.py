@@ -250,11 +250,13 @@ class DriverNode(Node):
         if self._fallen or self.exit_code is not None:
             return
         if self._watchdog.expired(time.monotonic()):
-            if not self._watchdog_tripped:
+            if not self._watchdog_tripped and self._watchdog.fed:
                 self.get_logger().warning(
                     f'watchdog: no valid command for {self.params.command_timeout} s, arm '
                     f'velocities zeroed'
                 )
+            elif not self._watchdog_tripped:
+                self.get_logger().info('watchdog: no command yet, the arm holds still')
             self._watchdog_tripped = True
             command = np.zeros(len(self._limits))
         else:
