@@ -2,9 +2,12 @@
 
 One call per control step::
 
-    solver = IKSolver(ArmKinematics.from_urdf(...), IKConfig())
-    result = solver.solve(q, x_dot, dt)   # x_dot in the base (torso) frame, [linear; angular]
-    result.qdot, result.status, result.condition_number
+    kin = ArmKinematics.from_urdf(urdf, 'torso', 'r_tool_flange', arm_joints)
+    params = yaml.safe_load(open('config/ik.yaml'))['ik_node']['ros__parameters']
+    solver = IKSolver(kin, IKConfig.from_mapping(params))   # the node's own settings
+    v_torso = T_world_torso[:3, :3].T @ v_world              # world -> torso axes
+    result = solver.solve(q, v_torso, dt)   # x_dot in the base (torso) frame, [linear; angular]
+    result.qdot, result.status, result.condition_number, result.T  # T: FK at q (4x4, torso)
 
 ``solve`` does, in this order (each step is a free function tests call directly):
 
