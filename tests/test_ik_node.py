@@ -315,3 +315,14 @@ def test_status_reports_a_halt_at_the_singularity(graph):
     wait_until(lambda: len(probe.status) > seen, 5.0, 'a status message')
     assert probe.status[seen] == IKStatus.HALT_FOR_SINGULARITY
     assert np.linalg.norm(KIN.task_jacobian(q) @ got) <= 1e-3  # the hand stays put
+
+
+def test_non_finite_command_is_rejected_with_zero(graph):
+    probe, node = graph
+    probe.send_state(110)
+    probe.ee_at(110)
+    time.sleep(1.1)  # past the 1 s log throttle of earlier rejections
+    before = probe.n_cmds()
+    probe.send_cmd(110, [0.0, math.nan, 0.0])
+    assert probe.next_cmd(before) == [0.0] * 7
+    wait_until(lambda: 'task velocity is not finite' in node.output(), 5.0, 'the reason logged')
