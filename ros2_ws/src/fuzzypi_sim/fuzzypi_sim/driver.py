@@ -35,6 +35,7 @@ from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
@@ -107,6 +108,11 @@ class DriverNode(Node):
 
     def __init__(self, name: str, make_plant: Callable[[Node], Plant], **node_kwargs) -> None:
         super().__init__(name, **node_kwargs)
+        if self.get_parameter('use_sim_time').value:
+            # The driver *is* the clock: on sim time its own wall-clock timers would wait for a
+            # /clock that only it publishes.
+            self.get_logger().warning('use_sim_time is true; a driver runs on wall time, ignoring')
+            self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, False)])
         self.params = self._declare_driver_params()
         self.plant = make_plant(self)
         p = self.params
@@ -221,7 +227,7 @@ class DriverNode(Node):
         # answer it: it is a second answer to an earlier (re-published) state. Dropping it keeps
         # the lockstep pipeline from shifting by one step.
         received = info.get('received_timestamp', 0) if isinstance(info, dict) else 0
-        stale = 0 < received < self._published_wall_ns
+        stale = 0 < received < self._published_wall_ns and time.time_ns() - received < 10**10
         if self.params.mode == 'lockstep' and (not self._awaiting or stale):
             self.counters.unexpected += 1
             self.get_logger().warning(
