@@ -58,6 +58,9 @@ def test_records_every_published_message_with_sim_time(tmp_path):
             assert all(pub['first_ns'] <= m.log_time <= pub['last_ns'] for m in got), topic
             assert all(m.publish_time > 10**18 for m in got)  # source stamps: wall clock
         assert bag.topics['/fuzzy_pi/state'].msgtype == 'fuzzypi_msgs/msg/FuzzyPIState'
+        for topic, info in bag.topics.items():
+            # The hash DDS reported for the type == the hash of the definition we stored.
+            assert info.type_hash == bag.typestore.hash_rihs01(info.msgtype), topic
         state = next(bag.messages('/fuzzy_pi/state')).msg
         assert state.set_names == ['NL', 'NS', 'ZO', 'PS', 'PL'] and len(state.axes) == 3
         assert state.axes[2].rule_strength.shape == (25,)
@@ -140,3 +143,37 @@ def test_sigkill_keeps_closed_chunks_and_recover_rebuilds_the_bag(tmp_path):
               f'{len(got)} per topic')  # fmt: skip
     with RosbagsReader(out) as rb:
         assert sum(c.msgcount for c in rb.connections) == bag.message_count
+
+
+def test_qos_follows_publishers_and_late_topics_are_found(tmp_path):
+    """A latched topic published before the recorder starts, a best-effort one that appears
+    after it: both recorded completely, each with its publisher's QoS stored."""
+    out = tmp_path / 'qos'
+    pub_json = tmp_path / 'latched.json'
+    latched = subprocess.Popen(
+        [sys.executable, '-m', 'fuzzypi_bag.synth', '--topics', '/ee/pose', '--count', '50',
+         '--transient-local', '--depth', '50', '--out', str(pub_json), '--linger', '30'],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    try:
+        wait_until(pub_json.exists, 30, 'the latched publisher to finish publishing')
+        with NodeProcess(
+            'fuzzypi_bag', 'bag_record', ['--ros-args', '-p', f'output:={out}']
+        ) as rec:
+            wait_until(lambda: 'recording /ee/pose' in rec.output(), 30, 'the latched topic')
+            late = run_synth('--topics', '/joint_states', '--count', '100', '--best-effort',
+                             '--wait-subs', '1')  # fmt: skip
+            assert rec.stop() == 0, rec.output()
+    finally:
+        latched.kill()
+        latched.wait()
+    with BagReader(out) as bag:
+        pose, joints = bag.topics['/ee/pose'], bag.topics['/joint_states']
+        assert pose.count == 50  # all history of the transient-local writer
+        assert pose.qos_profiles[0]['durability'] == 'transient_local'
+        assert pose.qos_profiles[0]['reliability'] == 'reliable'
+        assert joints.qos_profiles[0]['reliability'] == 'best_effort'
+        assert joints.count == late['topics']['/joint_states']['count']
+        assert (
+            digest(m.data for m in bag.raw(['/joint_states']))
+            == (late['topics']['/joint_states']['sha256'])
+        )

@@ -29,6 +29,7 @@ a Time/Duration (``sec`` + ``nanosec``) becomes float seconds, a sequence become
 from __future__ import annotations
 
 import re
+import struct
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -125,7 +126,7 @@ class BagReader:
             self._reader = make_reader(self._file, validate_crcs=validate_crcs)
             header = self._reader.get_header()
             summary = self._reader.get_summary()
-        except (McapError, ValueError, EOFError, OSError, KeyError, UnicodeDecodeError) as exc:
+        except (McapError, ValueError, EOFError, OSError, KeyError, struct.error) as exc:
             self._file.close()
             raise BagFormatError(f'{self.mcap_path}: damaged MCAP ({exc}).') from None
         if summary is None or not summary.channels:
@@ -230,7 +231,7 @@ class BagReader:
                 topics=wanted, starting_at=start_ns, log_time_order=True
             ):
                 yield RawMessage(channel.topic, msg.log_time, msg.publish_time, msg.data)
-        except (McapError, ValueError, EOFError, OSError) as exc:
+        except (McapError, ValueError, EOFError, OSError, struct.error) as exc:
             raise BagFormatError(f'{self.mcap_path}: damaged chunk ({exc}).') from None
 
     @property

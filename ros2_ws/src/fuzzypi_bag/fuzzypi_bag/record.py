@@ -27,6 +27,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -85,11 +86,15 @@ class Recorder(Node):
         self.dropped_before_clock: dict[str, int] = {}
         self.skipped: set[str] = set()
         self.subs: dict[str, object] = {}
-        self.recorded: set[str] = set()
         self.received = 0
+        self.clock_channel: int | None = None
         if self.sim_time:
-            # The sim clock this recorder stamps with, updated in callback order.
-            self._subscribe(CLOCK_TOPIC, 'rosgraph_msgs/msg/Clock', record=False)
+            # Created first, so in every executor cycle /clock is taken before the data it
+            # stamps; best effort like rclpy's own time source, so any /clock publisher matches.
+            qos = QoSProfile(depth=self.depth, reliability=ReliabilityPolicy.BEST_EFFORT)
+            self.subs[CLOCK_TOPIC] = self.create_subscription(
+                ClockMsg, CLOCK_TOPIC, self._on_clock, qos, raw=True
+            )
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(discovery_period, self.discover, clock=steady)
         self.create_timer(flush_period, self.writer.flush, clock=steady)
@@ -109,7 +114,7 @@ class Recorder(Node):
     def discover(self) -> None:
         """Subscribe to every selected topic that has a publisher and is not recorded yet."""
         for topic, types in self.get_topic_names_and_types():
-            if topic in self.recorded or topic in self.skipped or not self._selected(topic):
+            if topic in self.subs or topic in self.skipped or not self._selected(topic):
                 continue
             if len(types) != 1:
                 self.get_logger().warn(f'not recording {topic}: several types {types}')
@@ -123,47 +128,41 @@ class Recorder(Node):
                 self.get_logger().error(f'not recording {topic}: {exc}')
                 self.skipped.add(topic)
 
-    def _subscribe(self, topic: str, msgtype: str, record: bool = True) -> None:
-        cls = message_class(msgtype)
+    def _register(self, topic: str, msgtype: str) -> tuple[int, list]:
+        """Add the topic to the bag with its publishers' QoS and type hash; (channel, QoS)."""
         infos = self.get_publishers_info_by_topic(topic)
         offered = [i.qos_profile for i in infos]
+        channel = self.writer.add_topic(
+            topic,
+            msgtype,
+            complete_definition(msgtype),
+            str(infos[0].topic_type_hash) if infos else '',
+            [profile_to_map(q) for q in offered],
+        )
+        return channel, offered
+
+    def _subscribe(self, topic: str, msgtype: str) -> None:
+        cls = message_class(msgtype)
+        channel, offered = self._register(topic, msgtype)
         qos = subscription_qos(offered, self.depth)
-        channel = None
-        if record:
-            type_hash = str(infos[0].topic_type_hash) if infos else ''
-            channel = self.writer.add_topic(
-                topic,
-                msgtype,
-                complete_definition(msgtype),
-                type_hash,
-                [profile_to_map(q) for q in offered],
-            )
-            self.recorded.add(topic)
-        if topic == CLOCK_TOPIC and self.sim_time:
-            old = self.subs.pop(topic, None)
-            if old is not None:
-                self.destroy_subscription(old)
-            callback = self._clock_callback(channel)
-        else:
-            callback = self._callback(topic, channel)
+        callback = self._callback(topic, channel)
         self.subs[topic] = self.create_subscription(cls, topic, callback, qos, raw=True)
-        if record:
-            self.get_logger().info(
-                f'recording {topic} [{msgtype}] {qos.reliability.name.lower()}/'
-                f'{qos.durability.name.lower()} ({len(offered)} publisher(s))'
-            )
+        self.get_logger().info(
+            f'recording {topic} [{msgtype}] {qos.reliability.name.lower()}/'
+            f'{qos.durability.name.lower()} ({len(offered)} publisher(s))'
+        )
 
-    def _clock_callback(self, channel: int | None):
-        writer = self.writer
-
-        def on_clock(data: bytes, info: dict) -> None:
-            t = deserialize_message(data, ClockMsg).clock
-            self.sim_ns = t.sec * 1_000_000_000 + t.nanosec
-            self.received += 1
-            if channel is not None:
-                writer.write(channel, self.sim_ns, info['source_timestamp'], data)
-
-        return on_clock
+    def _on_clock(self, data: bytes, info: dict) -> None:
+        """The recorder's sim clock (and, if selected, the recorded /clock topic)."""
+        t = deserialize_message(data, ClockMsg).clock
+        self.sim_ns = t.sec * 1_000_000_000 + t.nanosec
+        self.received += 1
+        if self.clock_channel is None:
+            if not self._selected(CLOCK_TOPIC):
+                return
+            self.clock_channel, _ = self._register(CLOCK_TOPIC, 'rosgraph_msgs/msg/Clock')
+            self.get_logger().info(f'recording {CLOCK_TOPIC} [rosgraph_msgs/msg/Clock]')
+        self.writer.write(self.clock_channel, self.sim_ns, info['source_timestamp'], data)
 
     def _callback(self, topic: str, channel: int):
         writer = self.writer

@@ -12,6 +12,7 @@ error otherwise.
 from __future__ import annotations
 
 import argparse
+import struct
 import sys
 from pathlib import Path
 
@@ -71,7 +72,7 @@ def recover(src: Path, writer: BagWriter) -> dict:
                     if cid is not None:
                         writer.write(cid, record.log_time, record.publish_time, record.data)
                         report['messages'] += 1
-        except (McapError, ValueError, EOFError, OSError, KeyError, UnicodeDecodeError) as exc:
+        except (McapError, ValueError, EOFError, OSError, KeyError, struct.error) as exc:
             report['stopped_at'] = f.tell()
             report['reason'] = f'{type(exc).__name__}: {exc}'.strip()
     report['skipped_channels'] = len(skipped)

@@ -27,7 +27,7 @@ import rclpy
 from fuzzypi_msgs.msg import FuzzyPIState
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -105,14 +105,26 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--wait-subs', type=int, default=0)
     ap.add_argument('--wait-timeout', type=float, default=20.0)
     ap.add_argument('--depth', type=int, default=10)
+    ap.add_argument('--best-effort', action='store_true', help='best-effort data topics')
+    ap.add_argument('--transient-local', action='store_true', help='latched data topics')
     ap.add_argument('--out', default='')
+    ap.add_argument('--linger', type=float, default=0.0, help='stay up this long after [s]')
     args = ap.parse_args(argv)
 
     rclpy.init()
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(3))
     node = Node('bag_synth')
     qos = QoSProfile(depth=args.depth, reliability=ReliabilityPolicy.RELIABLE)
-    pubs = {t: node.create_publisher(TYPES[t][1], t, qos) for t in args.topics}
+    data_qos = QoSProfile(
+        depth=args.depth,
+        reliability=ReliabilityPolicy.BEST_EFFORT
+        if args.best_effort
+        else ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL
+        if args.transient_local
+        else DurabilityPolicy.VOLATILE,
+    )
+    pubs = {t: node.create_publisher(TYPES[t][1], t, data_qos) for t in args.topics}
     clock_pub = node.create_publisher(Clock, '/clock', qos) if args.sim_time else None
     payloads = Payloads(args.joints)
     hashes = {t: hashlib.sha256() for t in [*pubs, '/clock']}
@@ -184,6 +196,7 @@ def main(argv: list[str] | None = None) -> int:
             f.write(text)
     else:
         print(text)
+    time.sleep(args.linger)  # latched (transient-local) samples stay available meanwhile
     node.destroy_node()
     rclpy.try_shutdown()
     return 0
