@@ -95,7 +95,7 @@ def main() -> int:
         )
         + '\n'
     )
-    print(f'\nwrote {args.out.relative_to(ROOT)}')
+    print(f'\nwrote {args.out}')
     return 1 if failures else 0
 
 

@@ -89,10 +89,10 @@ run_one() {  # run_one <condition> <payload kg> <controller>; returns non-zero o
   start_node ik fuzzypi_control ik_node --ros-args \
     --params-file config/robot.yaml --params-file config/ik.yaml
   start_node controller fuzzypi_control fuzzy_pi_node --ros-args \
-    --params-file config/robot.yaml --params-file config/fuzzy_pi.yaml -p mode:="$controller"
+    --params-file config/robot.yaml --params-file config/fuzzy_pi.yaml -p fuzzy_pi_node:mode:="$controller"
   start_node sim fuzzypi_sim sim_node --ros-args \
     --params-file config/robot.yaml --params-file config/sim.yaml \
-    -p payload_mass:="$payload" -p stop_after:="$DURATION"
+    -p sim_node:payload_mass:="$payload" -p sim_node:stop_after:="$DURATION"
 
   local sim_pid="${PIDS[-1]}" i last="" last_change=$SECONDS t failed=""
   while kill -0 "$sim_pid" 2>/dev/null; do

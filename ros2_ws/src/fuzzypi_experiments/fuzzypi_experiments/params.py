@@ -1,9 +1,11 @@
 """Read node parameters from the same ROS 2 parameter YAML files the nodes are started with.
 
 The batch runner must see exactly what each node sees, so it resolves a node's parameters the
-way rcl does for ``--params-file A --params-file B``: files in order, and in each file the
-wildcard section (``/**``) first, then the node's own section (``name`` or ``/name``); a later
-value replaces an earlier one.
+way rclpy does for ``--params-file A --params-file B -p name:=value``: the wildcard sections
+(``/**``) of all files in order, then the node's own sections (``name`` or ``/name``) of all files
+in order, a later value replacing an earlier one. A node's own section therefore beats a wildcard
+value even from a later file, and a plain ``-p name:=value`` (a wildcard rule) does not beat it:
+use ``-p <node>:name:=value`` for that, as ``overrides`` here always wins.
 """
 
 from __future__ import annotations
@@ -37,7 +39,8 @@ def node_parameters(
     overrides: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Parameters of node ``node_name`` from ROS 2 parameter files, then ``overrides``."""
-    params: dict[str, Any] = {}
+    wildcard: dict[str, Any] = {}
+    own: dict[str, Any] = {}
     for file in files:
         path = resolve_path(file)
         try:
@@ -48,16 +51,15 @@ def node_parameters(
             raise ParamsError(f'{path}: not valid YAML: {exc}') from exc
         if not isinstance(doc, dict):
             raise ParamsError(f'{path}: top level must map node names to sections')
-        for key in ('/**', node_name, f'/{node_name}'):
+        for key, target in (('/**', wildcard), (node_name, own), (f'/{node_name}', own)):
             section = doc.get(key)
             if section is None:
                 continue
             values = section.get('ros__parameters') if isinstance(section, dict) else None
             if not isinstance(values, dict):
                 raise ParamsError(f'{path}: section {key!r} has no ros__parameters mapping')
-            params.update(_flatten(values))
-    params.update(overrides or {})
-    return params
+            target.update(_flatten(values))
+    return {**wildcard, **own, **(overrides or {})}
 
 
 def _flatten(values: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
