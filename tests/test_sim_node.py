@@ -283,3 +283,20 @@ def test_a_fall_is_reported_on_diagnostics_and_ends_the_run_with_an_error_code()
     fallen = [s for d in peer.diagnostics for s in d.status if s.message == 'fallen']
     assert fallen and fallen[0].level == DiagnosticStatus.ERROR
     assert peer.steps()[-1] < 2500  # stopped stepping long before stop_after
+
+
+@pytest.mark.parametrize(
+    ('override', 'cause'),
+    [
+        (('mode', 'fast'), "mode must be 'lockstep' or 'realtime'"),
+        (('payload_mass', '-2.0'), 'payload_mass must be >= 0'),
+        (('lockstep_resend_timeout', '0.0'), 'lockstep_resend_timeout must be > 0'),
+        (('urdf_path', 'urdf/missing.urdf'), 'cannot read URDF'),
+    ],
+)
+def test_bad_parameters_stop_the_node_with_a_clear_error(override, cause):
+    key, value = override
+    with NodeProcess('fuzzypi_sim', 'sim_node', driver_args(**{key: value})) as node:
+        wait_until(lambda: not node.alive(), 30.0, 'sim_node to refuse')
+        assert node.proc.returncode == 2, node.output()
+        assert cause in node.output() and 'Traceback' not in node.output()

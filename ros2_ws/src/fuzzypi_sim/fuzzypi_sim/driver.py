@@ -398,7 +398,12 @@ def run(name: str, make_plant: Callable[[Node], Plant], args: list[str] | None =
     rclpy.init(args=args)
     node = None
     try:
-        node = DriverNode(name, make_plant)
+        try:
+            node = DriverNode(name, make_plant)
+        except (SimError, ParameterException, ValueError, TypeError) as err:
+            # A bad parameter (value, type, URDF): say which, exit non-zero, no traceback.
+            rclpy.logging.get_logger(name).fatal(f'cannot start: {err}')
+            return 2
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while rclpy.ok() and node.exit_code is None:
@@ -406,9 +411,6 @@ def run(name: str, make_plant: Callable[[Node], Plant], args: list[str] | None =
         return node.exit_code or 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
-    except (SimError, ParameterException) as err:
-        rclpy.logging.get_logger(name).fatal(f'cannot start: {err}')
-        return 2
     finally:
         if node is not None:
             node.destroy_node()
