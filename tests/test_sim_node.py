@@ -20,7 +20,8 @@ from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from graph import NodeProcess, wait_until
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
@@ -65,7 +66,11 @@ class Peer:
         self.momenta: list[Vector3Stamped] = []
         self.poses: list[PoseStamped] = []
         self.diagnostics: list[DiagnosticArray] = []
+        self.imus: list[Imu] = []
+        self.clocks: list[Clock] = []
         n = self.node
+        n.create_subscription(Imu, '/imu/torso', self.imus.append, QOS)
+        n.create_subscription(Clock, '/clock', self.clocks.append, QOS)
         n.create_subscription(JointState, '/joint_states', self._on_joints, QOS)
         n.create_subscription(Vector3Stamped, '/torso/angular_momentum', self.momenta.append, QOS)
         n.create_subscription(PoseStamped, '/torso/pose', self.poses.append, QOS)
@@ -124,6 +129,18 @@ def test_lockstep_answers_each_step_once_and_stops_after():
     assert peer.joint_states[0].name[:1] and set(ARM_JOINTS) <= set(peer.joint_states[0].name)
     assert 'finished: sim_time=0.200' in log
     assert 'unexpected=0' in log
+    # Every state topic carries the stamp of its step, in its contract frame.
+    assert [step_of(m) for m in peer.poses] == list(range(51))
+    assert [step_of(m) for m in peer.imus] == list(range(51))
+    clock_ns = [c.clock.sec * 10**9 + c.clock.nanosec for c in peer.clocks]
+    assert clock_ns == [k * PERIOD_NS for k in range(51)]
+    assert {m.header.frame_id for m in peer.poses} == {'world'}
+    assert {m.header.frame_id for m in peer.momenta} == {'world'}
+    assert {m.header.frame_id for m in peer.imus} == {'torso'}
+    imu = peer.imus[-1]
+    assert imu.linear_acceleration.z == pytest.approx(9.81, abs=0.2)  # standing: gravity
+    assert abs(imu.angular_velocity.y) < 0.05
+    assert 1.0 < peer.poses[-1].pose.position.z < 1.2  # torso origin of a standing robot
 
 
 def test_two_lockstep_runs_are_bit_identical_and_equal_the_in_process_world():
