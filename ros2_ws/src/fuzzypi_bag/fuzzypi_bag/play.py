@@ -125,15 +125,17 @@ class Player(Node):
             f'playing {self.bag.mcap_path.name}: {len(self.played)} topics, rate {self.rate}'
             f'{", loop" if self.loop else ""}{", /clock from bag time" if self.clock_pub else ""}'
         )
+        t0 = time.monotonic()
         while not stop:
             self.play_once(stop)
             if not self.loop:
                 break
+        wall = time.monotonic() - t0
         for pub in self.pubs.values():
             pub.wait_for_all_acked(Duration(seconds=2.0))
         total = sum(self.published.values())
         self.get_logger().info(
-            f'published {total} messages: '
+            f'published {total} messages in {wall:.3f} s ({total / max(wall, 1e-9):.0f} msg/s): '
             + ', '.join(f'{t}={n}' for t, n in sorted(self.published.items()))
         )
 

@@ -96,7 +96,7 @@ class Payloads:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--count', type=int, default=100, help='steps to publish')
-    ap.add_argument('--rate', type=float, default=250.0, help='steps per second (wall)')
+    ap.add_argument('--rate', type=float, default=250.0, help='steps/s (wall); 0: flat out')
     ap.add_argument('--period', type=float, default=0.004, help='sim time per step [s]')
     ap.add_argument('--topics', nargs='+', default=list(TYPES), choices=list(TYPES))
     ap.add_argument('--joints', type=int, default=31)
@@ -108,6 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--best-effort', action='store_true', help='best-effort data topics')
     ap.add_argument('--transient-local', action='store_true', help='latched data topics')
     ap.add_argument('--out', default='')
+    ap.add_argument('--prebuilt', action='store_true', help='build all payloads first')
     ap.add_argument('--linger', type=float, default=0.0, help='stay up this long after [s]')
     args = ap.parse_args(argv)
 
@@ -153,12 +154,19 @@ def main(argv: list[str] | None = None) -> int:
             hashes_ac[topic].update(data)
             counts_ac[topic] += 1
 
+    steps = range(1, args.count + args.pre_clock + 1)
+    step_ns = round(args.period * 1e9)
+    built = (
+        {t: [payloads.build(t, k, k * step_ns) for k in steps] for t in pubs}
+        if args.prebuilt
+        else None
+    )
     t0 = time.monotonic()
-    for k in range(1, args.count + args.pre_clock + 1):
-        target = t0 + k / args.rate
+    for k in steps:
+        target = t0 + k / args.rate if args.rate > 0 else 0.0
         while (now := time.monotonic()) < target:
             time.sleep(min(target - now, 0.002))
-        ns = k * round(args.period * 1e9)
+        ns = k * step_ns
         if clock_pub and k == args.pre_clock + 1 and args.pre_clock:
             # Let readers take the clock-less steps before /clock starts: across topics a
             # reader's executor need not keep arrival order.
@@ -169,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
             clock_seen[0] = True
             send('/clock', clock_pub, payloads.clock(ns))
         for topic, pub in pubs.items():
-            send(topic, pub, payloads.build(topic, k, ns))
+            send(topic, pub, built[topic][k - 1] if built else payloads.build(topic, k, ns))
     wall = time.monotonic() - t0
     for p in every:
         p.wait_for_all_acked(rclpy.duration.Duration(seconds=5.0))
