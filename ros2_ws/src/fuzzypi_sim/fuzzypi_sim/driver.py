@@ -32,6 +32,7 @@ import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -44,7 +45,7 @@ from std_srvs.srv import Trigger
 
 from fuzzypi_sim.commands import CommandCounters, CommandWatchdog, Verdict, check_command
 from fuzzypi_sim.errors import SimConfigError, SimError
-from fuzzypi_sim.world import WorldState
+from fuzzypi_sim.world import ARM_JOINTS, WorldState
 
 # State and command topics: reliable, keep_last 10 (a lockstep graph must not drop a message).
 STATE_QOS = QoSProfile(
@@ -162,28 +163,17 @@ class DriverNode(Node):
     # ---- parameters ---------------------------------------------------------------------------
     def _declare_driver_params(self) -> DriverParams:
         d = self.declare_parameter
+        # Dynamic typing on the numbers: `-p stop_after:=10` (an integer) is as good as 10.0.
+        loose = ParameterDescriptor(dynamic_typing=True)
         return DriverParams(
             mode=d('mode', 'lockstep').value,
-            control_period=float(d('control_period', 0.004).value),
-            lockstep_resend_timeout=float(d('lockstep_resend_timeout', 2.0).value),
-            command_timeout=float(d('command_timeout', 0.1).value),
-            stop_after=float(d('stop_after', 0.0).value),
+            control_period=float(d('control_period', 0.004, loose).value),
+            lockstep_resend_timeout=float(d('lockstep_resend_timeout', 2.0, loose).value),
+            command_timeout=float(d('command_timeout', 0.1, loose).value),
+            stop_after=float(d('stop_after', 0.0, loose).value),
             world_frame=d('world_frame', 'world').value,
             base_link=d('base_link', 'torso').value,
-            arm_joints=tuple(
-                d(
-                    'arm_joints',
-                    [
-                        'r_shoulder_pitch',
-                        'r_shoulder_roll',
-                        'r_shoulder_yaw',
-                        'r_elbow_pitch',
-                        'r_wrist_yaw',
-                        'r_wrist_roll',
-                        'r_wrist_pitch',
-                    ],
-                ).value
-            ),
+            arm_joints=tuple(d('arm_joints', list(ARM_JOINTS)).value),
         )
 
     # ---- lockstep -----------------------------------------------------------------------------
