@@ -20,22 +20,28 @@ inputs:
     #   position_change x_e(t) - x_e(t-1) [m per control step]: eq. (14) read literally.
     signal: error
     # Universe [lo, hi] (five evenly spaced sets; or {peaks: [5 increasing values]}).
-    # X: +-0.05 m, about the PI's average X deviation in Table 2 (0.035-0.047 m), so a lag of that
-    # size already schedules the edge sets.
-    # Z: +-0.15 m: Table 2's Z deviations are ~0.10-0.13 m; wider so Z is not pinned at PL.
+    # Sized from in-process PyBullet runs of the PI (config/trajectory.yaml, 0 and 5 kg): the
+    # largest |e_x| was 0.018 m and |e_z| 0.065 m. X +-0.02 m and Z +-0.06 m put those lags at
+    # the edge sets (PL = Table 1's "arm far behind"), so the gains are scheduled over the
+    # whole run; wider universes kept the rules in the ZO-output region and the gains at ZO.
     universe:
-      x: [-0.05, 0.05]
-      z: [-0.15, 0.15]
+      x: [-0.02, 0.02]
+      z: [-0.06, 0.06]
   s_dot:
     # Which signal is s_dot (the Table 1 rows), from the torso angular momentum about world Y:
     #   momentum_change H_y(t) - H_y(t-1) [N*m*s per control step]: eq. (15). Default.
     #   momentum_rate   (H_y(t) - H_y(t-1)) / dt [N*m]: the same, independent of the period.
     #   momentum        H_y(t) [N*m*s].
     signal: momentum_change
-    # +-0.002 N*m*s per 4 ms step (= +-0.5 N*m): a 10 kg arm whose CoM (~0.4 m out) accelerates
-    # at ~0.1 m/s^2 in the lift phase changes the momentum by ~0.4 N*m; sized so that phase
-    # reaches the edge sets. Re-tune from a recorded run if the simulator's torso is stiffer.
-    universe: [-0.002, 0.002]
+    # First-order low-pass on s_dot [s], 0 = none (the paper). In the in-process PyBullet loop
+    # the raw per-step change and the gains it schedules lock into a 2-step limit cycle (Kp_z
+    # 1.2 <-> 1.8, dH_y +-0.006 N*m*s every 4 ms) during the lift; 0.05 s still let it through
+    # (~14 % of steps), 0.2 s removed it (< 0.2 %) and still follows the ~1-4 s momentum swings
+    # of the reach.
+    filter_time_constant: 0.2
+    # +-0.0005 N*m*s per 4 ms step (+-0.125 N*m): in those PI runs |dH_y| per step had a median
+    # of ~1e-4 and a 99th percentile of ~1e-3, so the reach's swings span NS/PS to the edge sets.
+    universe: [-0.0005, 0.0005]
 
 # Table 1 as printed: rows = s_dot set (NL..PL), columns = s set (NL..PL); entries = output set.
 rules:

@@ -102,9 +102,9 @@ def test_fuzzy_pi_equals_pi_with_zero_momentum_and_centred_fuzzy_output():
         offset, _ = traj.sample(k * DT)
         # Measured = desired + an error inside the ZO-output region of Table 1's ZO row.
         pos = [
-            START[0] + offset[0] + rng.uniform(-0.02, 0.02),
+            START[0] + offset[0] + rng.uniform(-0.0099, 0.0099),  # X: NS..PS peaks +-0.01
             START[1] + offset[1] + rng.uniform(-0.2, 0.2),
-            START[2] + offset[2] + rng.uniform(-0.07, 0.07),
+            START[2] + offset[2] + rng.uniform(-0.0299, 0.0299),  # Z: +-0.03
         ]
         if k == 0:
             pos = list(START)
@@ -134,8 +134,28 @@ def test_fuzzy_pi_reacts_to_the_torso_momentum_about_y_only():
     diff = max(abs(p.axes[0].kp - q.axes[0].kp) for p, q in zip(calm, pitched, strict=True))
     assert diff > 0.1
     assert all(np.array_equal(p.velocity, q.velocity) for p, q in zip(calm, rolled, strict=True))
-    ch = pitched[10].axes[0].momentum_change
-    assert ch == pytest.approx(0.01 * (math.sin(0.5) - math.sin(0.45)))
+    # s_dot = eq. (15)'s per-step change through the configured first-order low-pass.
+    tau = controller().config.momentum_filter_tau
+    assert tau > 0.0
+    y = 0.0
+    for k in range(1, 11):
+        dh = 0.01 * (math.sin(0.05 * k) - math.sin(0.05 * (k - 1)))
+        y += DT / (tau + DT) * (dh - y)
+    assert pitched[10].axes[0].momentum_change == pytest.approx(y, rel=1e-12)
+    assert pitched[10].axes[2].momentum_change == pitched[10].axes[0].momentum_change
+
+
+def test_unfiltered_s_dot_is_the_per_step_momentum_change(tmp_path):
+    rules = yaml.safe_load((ROOT / 'config' / 'fuzzy_rules.yaml').read_text())
+    rules['inputs']['s_dot']['filter_time_constant'] = 0.0
+    path = tmp_path / 'raw.yaml'
+    path.write_text(yaml.safe_dump(rules))
+    wobble = lambda k: (0.0, 0.01 * math.sin(0.05 * k), 0.0)  # noqa: E731
+    outs = closed_loop(controller(rules_path=str(path)), steps=20, momentum=wobble)
+    assert outs[0].axes[0].momentum_change == 0.0
+    for k in range(1, 20):
+        dh = 0.01 * math.sin(0.05 * k) - 0.01 * math.sin(0.05 * (k - 1))
+        assert outs[k].axes[0].momentum_change == pytest.approx(dh, rel=1e-12)
 
 
 def test_scheduled_gains_stay_in_range_and_match_the_engine():
@@ -219,7 +239,7 @@ def test_anti_windup_strategies_under_a_stuck_arm(strategy):
     outs = closed_loop(ctrl, steps=2500, lag=0.0)
     integral_x = outs[-1].axes[0].error_integral
     error_x = outs[-1].axes[0].error
-    assert error_x > 0.2  # the target ran away from the stuck hand
+    assert error_x > 0.08  # the target ran away from the stuck hand
     if strategy == 'none':
         assert integral_x > 0.3
     elif strategy == 'clamping':

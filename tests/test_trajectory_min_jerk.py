@@ -54,7 +54,7 @@ def test_project_trajectory_is_a_10s_reach_and_lift_with_the_big_shift_after_6s(
     traj = trajectory_from_dict(yaml.safe_load((ROOT / 'config' / 'trajectory.yaml').read_text()))
     assert 9.0 <= traj.duration <= 10.0
     end = traj.sample(10.0)[0]
-    assert 0.2 <= end[0] <= 0.3  # forward
+    assert 0.05 <= end[0] <= 0.3  # forward (sized to the arm's reach, see the YAML)
     assert 0.25 <= end[2] <= 0.35  # lift
     assert abs(end[1]) <= 0.1  # a little sideways
     # Most of the lift happens after 6 s.

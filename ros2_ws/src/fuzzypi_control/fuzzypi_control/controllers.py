@@ -38,7 +38,10 @@ second; ``none``. ``integral_limit`` (> 0) additionally bounds |I_i| [m*s].
 Fuzzy inputs (see ``config/fuzzy_rules.yaml``): s per axis is the position error (``error``),
 its change per step (``error_change``) or eq. (14) literally (``position_change``); s-dot is the
 change per step of the torso angular momentum about world Y, eq. (15) (``momentum_change``),
-that change divided by dt (``momentum_rate``) or the momentum itself (``momentum``).
+that change divided by dt (``momentum_rate``) or the momentum itself (``momentum``), optionally
+through a first-order low-pass ``y += dt / (tau + dt) * (s_dot - y)`` (``filter_time_constant``
+tau > 0). Unfiltered, the per-step momentum change closes a loop gain -> command -> momentum ->
+gain that can ring at half the control rate on the simulated humanoid; the filter breaks it.
 """
 
 from __future__ import annotations
@@ -114,6 +117,7 @@ class ControllerConfig:
     feedforward: bool = False
     error_signal: ErrorSignal = ErrorSignal.ERROR
     momentum_signal: MomentumSignal = MomentumSignal.MOMENTUM_CHANGE
+    momentum_filter_tau: float = 0.0  # [s] low-pass on s_dot, 0 = none (the paper)
 
 
 class AxisState(NamedTuple):
@@ -124,8 +128,8 @@ class AxisState(NamedTuple):
     measured: float
     error: float
     error_integral: float
-    error_change: float
-    momentum_change: float
+    error_change: float  # e(t) - e(t-1) [m]
+    momentum_change: float  # the s_dot input as configured (default: filtered eq. 15)
     error_membership: tuple[float, ...]
     momentum_membership: tuple[float, ...]
     rule_strength: tuple[float, ...]
@@ -168,6 +172,7 @@ class _Memory:
     error: Vec3
     integral: Vec3
     momentum: float
+    s_dot: float  # the (filtered) fuzzy input s_dot of this step
 
 
 @dataclass
@@ -244,6 +249,17 @@ class EndEffectorController:
         h_y = h[MOMENTUM_AXIS]
         dh = 0.0 if first else h_y - base.momentum
 
+        # s_dot is computed (and filtered) in both modes: PI runs log the same disturbance signal.
+        if cfg.momentum_signal is MomentumSignal.MOMENTUM_CHANGE:
+            s_dot = dh
+        elif cfg.momentum_signal is MomentumSignal.MOMENTUM_RATE:
+            s_dot = dh / dt if dt > 0.0 else 0.0
+        else:
+            s_dot = h_y
+        tau_f = cfg.momentum_filter_tau
+        if tau_f > 0.0 and not first:
+            s_dot = base.s_dot + dt / (tau_f + dt) * (s_dot - base.s_dot)
+
         kp, ki = list(cfg.kp), list(cfg.ki)
         diag = [(_ZERO5, _ZERO5, _ZERO25)] * 3
         adaptive = cfg.mode is Mode.FUZZY_PI
@@ -253,12 +269,6 @@ class EndEffectorController:
                 ErrorSignal.ERROR_CHANGE: de,
                 ErrorSignal.POSITION_CHANGE: dx,
             }[cfg.error_signal]
-            if cfg.momentum_signal is MomentumSignal.MOMENTUM_CHANGE:
-                s_dot = dh
-            elif cfg.momentum_signal is MomentumSignal.MOMENTUM_RATE:
-                s_dot = dh / dt if dt > 0.0 else 0.0
-            else:
-                s_dot = h_y
             sched = cfg.scheduler.evaluate(s[0], s[2], s_dot)
             kp[0], ki[0], kp[2], ki[2] = sched.kp_x, sched.ki_x, sched.kp_z, sched.ki_z
             diag[0] = sched.x[1:]
@@ -291,7 +301,7 @@ class EndEffectorController:
                 e[i],
                 integral[i],
                 de[i],
-                dh,
+                s_dot,
                 diag[i][0],
                 diag[i][1],
                 diag[i][2],
@@ -314,7 +324,7 @@ class EndEffectorController:
             cfg.mode,
             cfg.scheduler.x.set_names,
         )
-        mem = _Memory(stamp, t0, start, x, tuple(e), tuple(integral), h_y)  # type: ignore[arg-type]
+        mem = _Memory(stamp, t0, start, x, tuple(e), tuple(integral), h_y, s_dot)  # type: ignore[arg-type]
         return out, mem
 
     def _bound(self, value: float) -> float:
@@ -460,6 +470,11 @@ def config_from_parameters(params: Mapping[str, Any]) -> ControllerConfig:
         feedforward=feedforward,
         error_signal=error_signal,
         momentum_signal=momentum_signal,
+        momentum_filter_tau=_number(
+            inputs.get('s_dot', {}).get('filter_time_constant', 0.0),
+            'rules_path: inputs.s_dot.filter_time_constant',
+            minimum=0.0,
+        ),
     )
 
 
