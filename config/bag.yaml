@@ -34,3 +34,6 @@ bag_play:
     # wait_timeout [s]: reliable DDS does not deliver to readers that match after a publish.
     wait_for_subscribers: 0
     wait_timeout: 10.0
+    # Publisher history (at least): a reliable keep-last writer overwrites samples a slow
+    # reader has not acknowledged yet; 100 is 0.4 s of one 250 Hz topic.
+    queue_depth: 100

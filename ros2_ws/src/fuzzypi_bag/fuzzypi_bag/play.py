@@ -6,8 +6,9 @@ Parameters (see config/bag.yaml): ``bag`` (or the first plain argument), ``rate`
 factor, 2.0 = twice as fast), ``start_offset`` [s into the bag], ``topics`` (empty: all),
 ``loop``, ``publish_clock`` (publish ``/clock`` = the bag time of each message before it, and
 skip a recorded /clock), ``wait_for_subscribers`` (start when every publisher has that many
-subscriptions, at most ``wait_timeout`` s). Remap topics with ROS remapping (``-r from:=to``).
-Each publisher takes the reliability, durability and depth recorded for its topic.
+subscriptions, at most ``wait_timeout`` s), ``queue_depth`` (publisher history, at least).
+Remap topics with ROS remapping (``-r from:=to``). Each publisher takes the reliability and
+durability recorded for its topic, and a depth of at least ``queue_depth``.
 Refuses foreign, damaged and unindexed files and types not installed here: one-line error,
 exit code 1.
 """
@@ -58,6 +59,7 @@ class Player(Node):
         self.publish_clock = self.declare_parameter('publish_clock', False).value
         self.wait_subs = self.declare_parameter('wait_for_subscribers', 0).value
         self.wait_timeout = self.declare_parameter('wait_timeout', 10.0).value
+        depth = self.declare_parameter('queue_depth', 100).value
         if not path:
             raise ConfigError('no bag given (argument or parameter bag).')
         if not self.rate > 0:
@@ -82,10 +84,11 @@ class Player(Node):
                     f'{path}: topic {topic} has type {info.msgtype!r}, which is not installed '
                     'here; cannot publish it (select other topics with -p topics:=...).'
                 ) from None
-            self.pubs[topic] = self.create_publisher(cls, topic, publisher_qos(info.qos_profiles))
+            qos = publisher_qos(info.qos_profiles, default_depth=depth)
+            self.pubs[topic] = self.create_publisher(cls, topic, qos)
         self.clock_pub = None
         if self.publish_clock:
-            qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+            qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
             self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, qos)
         self.published = dict.fromkeys(names, 0)
 

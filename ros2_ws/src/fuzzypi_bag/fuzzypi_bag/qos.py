@@ -57,8 +57,10 @@ def subscription_qos(offered: Sequence[QoSProfile], depth: int) -> QoSProfile:
 def publisher_qos(profiles: Sequence[dict], default_depth: int = 10) -> QoSProfile:
     """The player's QoS for a topic from the stored offered profiles (first one wins).
 
-    Only reliability, durability and depth are taken over; deadline/lifespan/liveliness stay
-    at their defaults. Unknown values fall back to reliable / volatile / ``default_depth``.
+    Reliability and durability are taken over (unknown: reliable / volatile); the depth is the
+    recorded one but at least ``default_depth`` (DDS reports 0 for other processes' writers,
+    and a reliable keep-last writer drops unacknowledged samples once its history is full).
+    Deadline, lifespan and liveliness stay at their defaults.
     """
     first = profiles[0] if profiles else {}
     reliability = (
