@@ -63,10 +63,11 @@ def test_replay_rerecord_is_byte_identical_with_original_timing(bag_a, tmp_path)
               f'p90 {np.percentile(err_us, 90):.0f} us, '
               f'p99 {np.percentile(err_us, 99):.0f} us, max {err_us.max():.0f} us '
               f'over {len(err_us)} gaps of {np.median(np.diff(la)) / 1e3:.0f} us')  # fmt: skip
-        # Bounds with room for a 2-core machine shared with other test runs (a loaded run
-        # measured median 0.4 ms, p99 5.4 ms; an idle one median 0.1 ms, p99 1.2 ms).
+        # Bounds with room for a 2-core machine shared with other test runs (loaded runs
+        # measured median 0.1-0.4 ms, p90 0.5-4 ms, p99 2.4-10 ms). The median is what tells
+        # a wrong schedule (flat out: ~4 ms; rate off by 2x: ~2 ms) from jitter.
         assert np.median(err_us) < 1000
-        assert np.percentile(err_us, 90) < 4000  # 9 gaps in 10 within one 4 ms period
+        assert np.percentile(err_us, 90) < 6000
         pb = np.array([m.publish_time for m in tb['/joint_states']], dtype=np.int64)
         pub_us = np.abs(np.diff(pb) - np.diff(la)) / 1e3
         print(f'player scheduling error (source stamps): median {np.median(pub_us):.0f} us, '

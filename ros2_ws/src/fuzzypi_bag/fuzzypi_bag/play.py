@@ -15,9 +15,12 @@ exit code 1.
 
 from __future__ import annotations
 
+import queue
 import signal
 import sys
+import threading
 import time
+from collections.abc import Iterator
 
 import rclpy
 from rclpy.duration import Duration
@@ -34,6 +37,38 @@ from .reader import BagReader
 from .record import CLOCK_TOPIC, message_class
 
 SPIN_S = 0.0003  # busy-wait this close to a deadline: time.sleep overshoots ~0.1 ms
+READ_AHEAD = 2000  # messages read ahead of the clock by a thread (a chunk takes up to ~8 ms)
+
+
+def read_ahead(messages: Iterator, stop: list[bool]) -> Iterator:
+    """Iterate ``messages`` from a thread, so loading a chunk never delays a due message."""
+    q: queue.Queue = queue.Queue(maxsize=READ_AHEAD)
+    end = object()
+
+    def fill() -> None:
+        try:
+            for item in messages:
+                while not stop:
+                    try:
+                        q.put(item, timeout=0.1)
+                        break
+                    except queue.Full:
+                        continue
+                if stop:
+                    return
+            q.put(end)
+        except BagError as exc:  # handed to the playing thread
+            q.put(exc)
+
+    thread = threading.Thread(target=fill, name='bag_read_ahead', daemon=True)
+    thread.start()
+    while True:
+        item = q.get()
+        if item is end:
+            return
+        if isinstance(item, BagError):
+            raise item
+        yield item
 
 
 def sleep_until(target: float, stop: list[bool]) -> None:
@@ -108,7 +143,7 @@ class Player(Node):
         start_ns = self.bag.start_ns + round(self.offset * 1e9)
         clock_ns = -1
         t0 = None
-        for m in self.bag.raw(self.played, start_ns=start_ns):
+        for m in read_ahead(self.bag.raw(self.played, start_ns=start_ns), stop):
             if stop:
                 return
             if t0 is None:
@@ -145,6 +180,8 @@ class Player(Node):
 
 def main(args: list[str] | None = None) -> int:
     stop: list[bool] = []
+    # Hand the GIL to the playing thread within 0.2 ms when the read-ahead thread holds it.
+    sys.setswitchinterval(0.0002)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, lambda *_: stop.append(True))
     signal.signal(signal.SIGTERM, lambda *_: stop.append(True))
