@@ -232,3 +232,24 @@ def test_recover_refuses_a_file_that_is_not_mcap(tmp_path, capsys):
     assert recover_cli.main([str(junk)]) == 1
     assert 'not an MCAP file' in capsys.readouterr().err
     shutil.rmtree(tmp_path / 'junk_recovered', ignore_errors=True)
+
+
+def test_a_type_defined_only_in_the_bag_is_read_and_listed(tmp_path, capsys):
+    """The reader needs no ROS install: types are decoded from the bag's own definitions."""
+    from fuzzypi_bag import info as info_cli
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    ghost = 'ghost_msgs/msg/Ghost'
+    store = get_typestore(Stores.EMPTY)
+    store.register(get_types_from_msg('float64 x\nstring name\n', ghost))
+    writer = BagWriter(tmp_path / 'g')
+    ch = writer.add_topic('/ghost', ghost, 'float64 x\nstring name\n', '', [QOS])
+    for i in range(3):
+        msg = store.types[ghost](x=float(i), name=f'g{i}')
+        writer.write(ch, i + 1, i + 1, bytes(store.serialize_cdr(msg, ghost)))
+    writer.close()
+    with BagReader(tmp_path / 'g') as bag:
+        assert [m.msg.name for m in bag.messages('/ghost')] == ['g0', 'g1', 'g2']
+        np.testing.assert_array_equal(bag.arrays('/ghost', ['x'])['x'], [0.0, 1.0, 2.0])
+    assert info_cli.main([str(tmp_path / 'g')]) == 0
+    assert 'Topic: /ghost | Type: ghost_msgs/msg/Ghost | Count: 3 |' in capsys.readouterr().out

@@ -91,6 +91,15 @@ def test_records_every_published_message_with_sim_time(tmp_path):
     assert len(streamed) == len(ours)
 
 
+def test_an_existing_output_folder_is_refused(tmp_path):
+    (tmp_path / 'taken').mkdir()
+    with recorder(tmp_path / 'taken') as rec:
+        wait_until(lambda: not rec.alive(), 30, 'the recorder to refuse')
+    assert rec.proc.returncode == 2
+    assert 'bag_record: error: ' in rec.output() and 'exists already' in rec.output()
+    assert 'Traceback' not in rec.output()
+
+
 def test_sigterm_finalises_the_bag_with_zstd(tmp_path):
     out = tmp_path / 'term'
     with recorder(out, 'compression:=zstd', 'chunk_size:=8192') as rec:
