@@ -84,6 +84,11 @@ class Peer:
                 self.send(command)
 
     def send(self, values: list[float]) -> None:
+        # Our publisher may not have matched the driver's subscription yet when the first state
+        # arrives (discovery is not symmetric in time); wait for it, as a real controller should.
+        deadline = time.monotonic() + 5.0
+        while self.pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+            time.sleep(0.005)
         self.pub.publish(Float64MultiArray(data=[float(v) for v in values]))
 
     def spin_until(self, predicate: Callable[[], bool], timeout: float, what: str) -> None:

@@ -56,6 +56,7 @@ STATE_QOS = QoSProfile(
 )
 COMMAND_TOPIC = '/arm_controller/commands'
 EXIT_FALLEN = 3  # exit code when the robot fell in a run with stop_after
+GRAPH_GRACE_TICKS = 3  # lockstep start: the graph must be complete on 3 ticks (0.2 s) in a row
 
 
 class Plant(Protocol):
@@ -125,6 +126,7 @@ class DriverNode(Node):
         self._offset = 0  # steps before the last reset: stamps keep increasing across resets
         self._state = self.plant.state()
         self._started = False
+        self._graph_ticks = 0
         self._awaiting = False
         self._fallen = False
         self._published_at = 0.0
@@ -192,9 +194,15 @@ class DriverNode(Node):
         if not self._started:
             missing = self._graph_missing()
             if missing:
+                self._graph_ticks = 0
                 self.get_logger().info(
                     f'lockstep: waiting for {", ".join(missing)}', throttle_duration_sec=2.0
                 )
+                return
+            # Our side has matched the peers; give their side (the command publisher matching
+            # our subscription) a few ticks too, or the answer to step 0 may go nowhere.
+            self._graph_ticks += 1
+            if self._graph_ticks < GRAPH_GRACE_TICKS:
                 return
             self.get_logger().info('lockstep: graph complete, publishing step 0')
             self._started = True
