@@ -74,9 +74,9 @@ def load_run(bag_dir: Path) -> RunSeries:
     from fuzzypi_bag.reader import BagReader
 
     with BagReader(bag_dir) as bag:
-        states = [msg for _, msg in bag.messages('/fuzzy_pi/state')]
-        momenta = [msg for _, msg in bag.messages('/torso/angular_momentum')]
-        imus = [msg for _, msg in bag.messages('/imu/torso')]
+        states = [m.msg for m in bag.messages('/fuzzy_pi/state')]
+        momenta = [m.msg for m in bag.messages('/torso/angular_momentum')]
+        imus = [m.msg for m in bag.messages('/imu/torso')]
     if not states:
         raise AnalysisError(f'{bag_dir}: no /fuzzy_pi/state messages')
     t = np.array([s.trajectory_time for s in states])
