@@ -26,7 +26,6 @@ API (what ``sim_node`` and the in-process batch runner both drive)::
     stiffness, ``tau = kp (q0 - q) - kd q_dot``, effort-limited. The torso therefore leans when the
     arm reaches or carries a load. Nothing else holds the robot up: if it falls, it falls
     (``state().fallen``).
-
   - gearbox friction (``joint_friction``, the ankles by default): PyBullet's velocity motor with
     target 0 and max force = the friction torque, an implicit constraint that resists motion up
     to that torque. It damps the slow whole-body sway that the ankles' small kd cannot.
