@@ -269,11 +269,21 @@ def test_realtime_watchdog_zeroes_the_arm_when_commands_stop():
         peer.spin_until(lambda: time.monotonic() - wait_start > 0.8, 5.0, 'time')
         assert len(peer.joint_states) > stopped_at + 20  # realtime keeps stepping
         held = peer.joint_states[-1].velocity[elbow]
+        held_at = peer.joint_states[-1].position[elbow]
+        until = time.monotonic() + 0.6
+        while time.monotonic() < until:  # NaN commands: rejected, and they feed no watchdog
+            peer.send([0.0, 0.0, 0.0, math.nan, 0.0, 0.0, 0.0])
+            peer.executor.spin_once(timeout_sec=0.02)
+        peer.spin_until(lambda: time.monotonic() - until > 0.3, 5.0, 'time')
+        after_nan = peer.joint_states[-1]
         assert node.alive()
         log = node.output()
     assert moving == pytest.approx(0.5, abs=0.05)
     assert abs(held) < 0.02
     assert 'watchdog: no valid command for 0.2 s' in log
+    assert abs(after_nan.velocity[elbow]) < 0.02
+    assert abs(after_nan.position[elbow] - held_at) < 0.005
+    assert 'rejected arm command: non-finite' in log
 
 
 def test_negative_watchdog_timeout_is_refused_at_start():
