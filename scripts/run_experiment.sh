@@ -13,8 +13,14 @@ set -m  # each node in its own process group, with default signal dispositions
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
+# A domain of its own unless the caller chose one, so that no other graph on this machine
+# (another run, a node started by hand) can answer our lockstep steps.
+if [ -z "${ROS_DOMAIN_ID:-}" ]; then
+  ROS_DOMAIN_ID=$((150 + $$ % 80)); export ROS_DOMAIN_ID
+fi
 # shellcheck disable=SC1091
 source scripts/env.sh
+echo "run_experiment: ROS_DOMAIN_ID=$ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE"
 
 only=(); analyse=1
 while [ $# -gt 0 ]; do
