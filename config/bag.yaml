@@ -7,6 +7,18 @@ bag_record:
     use_sim_time: true
     # output: set by scripts/record.sh (a folder that must not exist yet).
     # topics: not set = every topic discovered, including ones that appear later.
+    # Subscribed at start, before their publishers exist, so the first lockstep steps of a
+    # graph started together with the recorder are not lost to discovery: the topic contract.
+    topic_types:
+      - /joint_states:sensor_msgs/msg/JointState
+      - /imu/torso:sensor_msgs/msg/Imu
+      - /torso/angular_momentum:geometry_msgs/msg/Vector3Stamped
+      - /torso/pose:geometry_msgs/msg/PoseStamped
+      - /ee/pose:geometry_msgs/msg/PoseStamped
+      - /ee/target:geometry_msgs/msg/PointStamped
+      - /fuzzy_pi/cmd_vel:geometry_msgs/msg/TwistStamped
+      - /fuzzy_pi/state:fuzzypi_msgs/msg/FuzzyPIState
+      - /arm_controller/commands:std_msgs/msg/Float64MultiArray
     exclude_topics: ['/rosout', '/parameter_events']
     # 'none' or 'zstd' (storage-level chunk compression: readable by Foxglove and rosbag2).
     compression: none

@@ -91,6 +91,22 @@ def test_records_every_published_message_with_sim_time(tmp_path):
     assert len(streamed) == len(ours)
 
 
+def test_topics_declared_ahead_are_recorded_without_discovery(tmp_path):
+    out = tmp_path / 'ahead'
+    # Discovery every 60 s: within this test only the subscription made at start can record.
+    ahead = "topic_types:=['/fuzzy_pi/state:fuzzypi_msgs/msg/FuzzyPIState']"
+    with recorder(out, 'discovery_period:=60.0', ahead) as rec:
+        wait_until(lambda: 'subscribed ahead to /fuzzy_pi/state' in rec.output(), 30, 'start')
+        pub = run_synth('--topics', '/fuzzy_pi/state', '--count', '200', '--sim-time',
+                        '--wait-subs', '1')  # fmt: skip
+        assert rec.stop() == 0, rec.output()
+    with BagReader(out) as bag:
+        state = bag.topics['/fuzzy_pi/state']
+        assert state.count == pub['topics']['/fuzzy_pi/state']['count']
+        assert state.qos_profiles and state.qos_profiles[0]['reliability'] == 'reliable'
+        assert bag.topics['/clock'].count == pub['topics']['/clock']['count']
+
+
 def test_an_existing_output_folder_is_refused(tmp_path):
     (tmp_path / 'taken').mkdir()
     with recorder(tmp_path / 'taken') as rec:

@@ -9,6 +9,7 @@ for a bag holding a type that is neither defined in the bag nor installed here.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from datetime import datetime, timezone
 from pathlib import Path
@@ -75,10 +76,12 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         with BagReader(args.bag) as bag:
-            print(describe(bag))
+            print(describe(bag), flush=True)
     except BagError as exc:
         print(f'bag_info: error: {exc}', file=sys.stderr)
         return 1
+    except BrokenPipeError:  # `bag_info BAG | head`: the reader left, not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return 0
 
 

@@ -2,7 +2,9 @@
 
 Parameters (see config/bag.yaml): ``output`` (bag folder, must not exist; default
 ``rosbag2_<UTC time>`` in the working directory), ``topics`` (record these; empty: every topic
-discovered, including ones that appear later), ``exclude_topics``, ``compression`` (``none`` |
+discovered, including ones that appear later), ``topic_types`` (``/topic:pkg/msg/Type``
+entries subscribed at start, before any publisher exists, so a graph that starts at once loses
+no first steps; reliable/volatile), ``exclude_topics``, ``compression`` (``none`` |
 ``zstd``), ``chunk_size`` [bytes], ``flush_period`` [s], ``discovery_period`` [s],
 ``queue_depth`` and the standard ``use_sim_time``.
 
@@ -51,6 +53,18 @@ def message_class(msgtype: str) -> type:
         ) from None
 
 
+def parse_topic_types(entries: list[str]) -> dict[str, str]:
+    """``['/ee/pose:geometry_msgs/msg/PoseStamped', ...]`` -> ``{topic: type}``, checked."""
+    out = {}
+    for entry in entries:
+        topic, sep, msgtype = entry.partition(':')
+        if not sep or not topic.startswith('/') or not msgtype:
+            raise ConfigError(f'topic_types entry {entry!r} is not /topic:pkg/msg/Type.')
+        split_type(msgtype)  # DefinitionError for a malformed name
+        out[topic] = msgtype
+    return out
+
+
 def is_hidden(topic: str) -> bool:
     return any(part.startswith('_') for part in topic.split('/'))
 
@@ -77,9 +91,14 @@ class Recorder(Node):
         self.depth = self.declare_parameter('queue_depth', 1000).value
         if flush_period <= 0 or discovery_period <= 0 or self.depth < 1:
             raise ConfigError('flush_period, discovery_period and queue_depth must be positive.')
+        declared = self.declare_parameter('topic_types', Parameter.Type.STRING_ARRAY).value
+        self.declared = parse_topic_types(declared or [])
         self.sim_time = self.get_parameter('use_sim_time').value
-        if self.sim_time and self.topics_wanted and CLOCK_TOPIC not in self.topics_wanted:
-            self.topics_wanted.append(CLOCK_TOPIC)
+        if self.topics_wanted:
+            extra = [CLOCK_TOPIC] if self.sim_time else []
+            self.topics_wanted += [
+                t for t in [*extra, *self.declared] if t not in self.topics_wanted
+            ]
 
         self.writer = BagWriter(Path(output), options)
         self.sim_ns: int | None = None
@@ -95,6 +114,9 @@ class Recorder(Node):
             self.subs[CLOCK_TOPIC] = self.create_subscription(
                 ClockMsg, CLOCK_TOPIC, self._on_clock, qos, raw=True
             )
+        for topic, msgtype in self.declared.items():
+            if not (topic == CLOCK_TOPIC and self.sim_time):  # that one is subscribed above
+                self._presubscribe(topic, msgtype)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(discovery_period, self.discover, clock=steady)
         self.create_timer(flush_period, self.writer.flush, clock=steady)
@@ -141,11 +163,20 @@ class Recorder(Node):
         )
         return channel, offered
 
+    def _presubscribe(self, topic: str, msgtype: str) -> None:
+        """Subscribe before any publisher exists (reliable, volatile: the graph's state QoS);
+        the topic enters the bag, with its publishers' QoS, at its first message."""
+        cls = message_class(msgtype)
+        qos = QoSProfile(depth=self.depth, reliability=ReliabilityPolicy.RELIABLE)
+        callback = self._callback(topic, None, msgtype)
+        self.subs[topic] = self.create_subscription(cls, topic, callback, qos, raw=True)
+        self.get_logger().info(f'subscribed ahead to {topic} [{msgtype}] reliable/volatile')
+
     def _subscribe(self, topic: str, msgtype: str) -> None:
         cls = message_class(msgtype)
         channel, offered = self._register(topic, msgtype)
         qos = subscription_qos(offered, self.depth)
-        callback = self._callback(topic, channel)
+        callback = self._callback(topic, channel, msgtype)
         self.subs[topic] = self.create_subscription(cls, topic, callback, qos, raw=True)
         self.get_logger().info(
             f'recording {topic} [{msgtype}] {qos.reliability.name.lower()}/'
@@ -164,12 +195,16 @@ class Recorder(Node):
             self.get_logger().info(f'recording {CLOCK_TOPIC} [rosgraph_msgs/msg/Clock]')
         self.writer.write(self.clock_channel, self.sim_ns, info['source_timestamp'], data)
 
-    def _callback(self, topic: str, channel: int):
+    def _callback(self, topic: str, channel: int | None, msgtype: str):
         writer = self.writer
         sim_time = self.sim_time
+        channels = [channel]
 
         def on_message(data: bytes, info: dict) -> None:
             self.received += 1
+            if channels[0] is None:  # subscribed ahead: registered at the first message
+                channels[0], _ = self._register(topic, msgtype)
+                self.get_logger().info(f'recording {topic} [{msgtype}] (subscribed ahead)')
             if sim_time:
                 if self.sim_ns is None:
                     self.dropped_before_clock[topic] = self.dropped_before_clock.get(topic, 0) + 1
@@ -180,7 +215,7 @@ class Recorder(Node):
                 log_time = self.sim_ns
             else:
                 log_time = info['received_timestamp']
-            writer.write(channel, log_time, info['source_timestamp'], data)
+            writer.write(channels[0], log_time, info['source_timestamp'], data)
 
         return on_message
 
