@@ -26,11 +26,13 @@
     payload_mass: 0.0
     payload_offset: [0.0, 0.0, -0.05]   # payload centre in the r_tool_flange frame [m]
     payload_radius: 0.05                # solid sphere [m]
-    # Right arm at start, arm_joints order [rad]: elbow bent (-1.3), hand ~0.5 m in front of
-    # and ~0.25 m below the shoulder, every joint far from its limits and from the shoulder and
-    # wrist singularities (roll joints away from +-pi/2): a 0.25 m reach forward and a 0.3 m
-    # lift stay inside the workspace.
-    initial_arm: [-0.35, -0.10, 0.0, -1.30, 0.0, 0.0, -0.25]
+    # Right arm at start, arm_joints order [rad]: upper arm slightly back (0.2), elbow bent
+    # (-1.5), tool pointing forward (wrist pitch -0.3): the flange ~0.31 m in front of and
+    # ~0.36 m below the shoulder (0.48 m away; the arm is 0.68 m long). Every joint is far from
+    # its limits and from the shoulder and wrist singularities (roll joints away from +-pi/2).
+    # A 0.25 m reach forward together with a 0.3 m lift ends 0.57 m from the shoulder (83 %
+    # of full extension): feasible.
+    initial_arm: [0.2, -0.1, 0.0, -1.5, 0.0, 0.0, -0.3]
     # Arm velocity servos (PI on velocity error, per arm joint). kv [N m s/rad], ki [N m/rad].
     # Chosen for ~40 rad/s natural frequency and damping ~0.7 with the 5 kg tool, from the
     # joint inertias M_jj with the tool (2.4, 1.35, 1.07, 1.10, 0.016, 0.15, 0.15 kg m^2):

@@ -156,8 +156,9 @@ class WorldConfig:
     arm_joints: tuple[str, ...] = ARM_JOINTS
     base_link: str = 'torso'
     ee_link: str = 'r_tool_flange'
-    # Elbow bent, hand in front of and below the shoulder, far from limits and singularities.
-    initial_arm: tuple[float, ...] = (-0.35, -0.10, 0.0, -1.30, 0.0, 0.0, -0.25)
+    # Elbow bent, hand in front of and below the shoulder, far from limits and singularities;
+    # a 0.25 m reach with a 0.3 m lift stays inside the workspace (see config/sim.yaml).
+    initial_arm: tuple[float, ...] = (0.2, -0.1, 0.0, -1.5, 0.0, 0.0, -0.3)
     hold_posture: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_HOLD_POSTURE))
     # Arm velocity servos, per arm joint: proportional [N m s/rad] and integral [N m/rad] gains.
     # for ~40 rad/s and damping ~0.7 with the 5 kg tool (stiffer and better damped without).
