@@ -3,8 +3,8 @@
 Parameters (see config/bag.yaml): ``output`` (bag folder, must not exist; default
 ``rosbag2_<UTC time>`` in the working directory), ``topics`` (record these; empty: every topic
 discovered, including ones that appear later), ``topic_types`` (``/topic:pkg/msg/Type``
-entries subscribed at start, before any publisher exists, so a graph that starts at once loses
-no first steps; reliable/volatile), ``exclude_topics``, ``compression`` (``none`` |
+entries subscribed at start if selected, before any publisher exists, so a graph started at
+once loses no first steps; reliable/volatile), ``exclude_topics``, ``compression`` (``none`` |
 ``zstd``), ``chunk_size`` [bytes], ``flush_period`` [s], ``discovery_period`` [s],
 ``queue_depth`` and the standard ``use_sim_time``.
 
@@ -94,11 +94,8 @@ class Recorder(Node):
         declared = self.declare_parameter('topic_types', Parameter.Type.STRING_ARRAY).value
         self.declared = parse_topic_types(declared or [])
         self.sim_time = self.get_parameter('use_sim_time').value
-        if self.topics_wanted:
-            extra = [CLOCK_TOPIC] if self.sim_time else []
-            self.topics_wanted += [
-                t for t in [*extra, *self.declared] if t not in self.topics_wanted
-            ]
+        if self.sim_time and self.topics_wanted and CLOCK_TOPIC not in self.topics_wanted:
+            self.topics_wanted.append(CLOCK_TOPIC)
 
         self.writer = BagWriter(Path(output), options)
         self.sim_ns: int | None = None
@@ -115,8 +112,8 @@ class Recorder(Node):
                 ClockMsg, CLOCK_TOPIC, self._on_clock, qos, raw=True
             )
         for topic, msgtype in self.declared.items():
-            if not (topic == CLOCK_TOPIC and self.sim_time):  # that one is subscribed above
-                self._presubscribe(topic, msgtype)
+            if self._selected(topic) and not (topic == CLOCK_TOPIC and self.sim_time):
+                self._presubscribe(topic, msgtype)  # (/clock on sim time: subscribed above)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(discovery_period, self.discover, clock=steady)
         self.create_timer(flush_period, self.writer.flush, clock=steady)
