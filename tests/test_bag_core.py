@@ -3,17 +3,22 @@
 from __future__ import annotations
 
 import shutil
+import tempfile
+from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pytest
 import yaml
 from fuzzypi_bag import recover as recover_cli
-from fuzzypi_bag.errors import BagFormatError, ConfigError, DefinitionError
+from fuzzypi_bag.errors import BagError, BagFormatError, ConfigError, DefinitionError
 from fuzzypi_bag.metadata import duration_map
 from fuzzypi_bag.msgdefs import SEPARATOR, complete_definition, compose_definition
 from fuzzypi_bag.reader import BagReader
 from fuzzypi_bag.storage import BagWriter, WriterOptions
 from fuzzypi_bag.synth import Payloads
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from mcap.reader import make_reader
 from mcap.records import Chunk
 from mcap.records import Message as McapMessage
@@ -253,3 +258,58 @@ def test_a_type_defined_only_in_the_bag_is_read_and_listed(tmp_path, capsys):
         np.testing.assert_array_equal(bag.arrays('/ghost', ['x'])['x'], [0.0, 1.0, 2.0])
     assert info_cli.main([str(tmp_path / 'g')]) == 0
     assert 'Topic: /ghost | Type: ghost_msgs/msg/Ghost | Count: 3 |' in capsys.readouterr().out
+
+
+@pytest.fixture(scope='module')
+def small_bag(tmp_path_factory):
+    folder = tmp_path_factory.mktemp('small') / 'bag'
+    sent = write_bag(folder, steps=60, chunk_size=4096, compression='zstd')
+    return Small(folder, (folder / 'bag.mcap').read_bytes(), sent)
+
+
+class Small(NamedTuple):
+    folder: Path
+    data: bytes
+    sent: dict
+
+    def __repr__(self) -> str:  # keep hypothesis reports short
+        return f'Small({self.folder})'
+
+
+@settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(cut=st.floats(0.0, 1.0))
+def test_recover_gives_an_exact_prefix_wherever_the_file_ends(small_bag, tmp_path, cut):
+    _, data, sent = small_bag
+    case = Path(tempfile.mkdtemp(dir=tmp_path))  # tmp_path is shared by the examples
+    src = case / 'x.mcap'
+    src.write_bytes(data[: int(len(data) * cut)])
+    code = recover_cli.main([str(src), '-o', str(case / 'out')])
+    if len(data) * cut < 8:  # not even the magic: refused, not a crash
+        assert code == 1
+        return
+    assert code == 0
+    with BagReader(case / 'out') as bag:
+        for t in TOPICS:
+            got = [m.data for m in bag.raw([t])] if t in bag.topics else []
+            assert got == sent[t][: len(got)]
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(pos=st.floats(0.0, 0.9999), value=st.integers(0, 255))
+def test_a_damaged_byte_gives_a_bag_error_never_a_crash(small_bag, tmp_path, pos, value):
+    _, data, _ = small_bag
+    raw = bytearray(data)
+    raw[int(len(raw) * pos)] = value
+    path = tmp_path / 'damaged.mcap'
+    path.write_bytes(bytes(raw))
+    try:
+        with BagReader(path) as bag:
+            for t in bag.topics:
+                for _ in bag.messages(t):
+                    pass
+    except BagError:
+        pass  # refused with a reason: fine

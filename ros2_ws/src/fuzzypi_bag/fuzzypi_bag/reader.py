@@ -38,12 +38,18 @@ from typing import Any, NamedTuple
 import numpy as np
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
+from zstandard import ZstdError
 
 from .errors import BagFormatError, DefinitionError, UnknownTypeError
 from .metadata import METADATA_FILE, parse_qos_yaml, read_metadata
 from .msgdefs import typestore_from_definitions
 
 MCAP_MAGIC = b'\x89MCAP0\r\n'
+# What the mcap library and its decompressors raise on damaged bytes (lz4: RuntimeError).
+DAMAGE_ERRORS = (
+    McapError, ValueError, EOFError, OSError, KeyError, IndexError, struct.error, ZstdError,
+    RuntimeError,
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -126,10 +132,10 @@ class BagReader:
             self._reader = make_reader(self._file, validate_crcs=validate_crcs)
             header = self._reader.get_header()
             summary = self._reader.get_summary()
-        except (McapError, ValueError, EOFError, OSError, KeyError, struct.error) as exc:
+        except DAMAGE_ERRORS as exc:
             self._file.close()
             raise BagFormatError(f'{self.mcap_path}: damaged MCAP ({exc}).') from None
-        if summary is None or not summary.channels:
+        if summary is None:
             self._file.close()
             raise BagFormatError(
                 f'{self.mcap_path}: MCAP has no summary/index; run bag_recover on it.'
@@ -231,7 +237,7 @@ class BagReader:
                 topics=wanted, starting_at=start_ns, log_time_order=True
             ):
                 yield RawMessage(channel.topic, msg.log_time, msg.publish_time, msg.data)
-        except (McapError, ValueError, EOFError, OSError, struct.error) as exc:
+        except DAMAGE_ERRORS as exc:
             raise BagFormatError(f'{self.mcap_path}: damaged chunk ({exc}).') from None
 
     @property

@@ -12,17 +12,15 @@ error otherwise.
 from __future__ import annotations
 
 import argparse
-import struct
 import sys
 from pathlib import Path
 
-from mcap.exceptions import McapError
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 
 from .errors import BagError, BagFormatError
 from .metadata import METADATA_FILE, parse_qos_yaml
-from .reader import MCAP_MAGIC
+from .reader import DAMAGE_ERRORS, MCAP_MAGIC
 from .storage import BagWriter, WriterOptions
 
 
@@ -72,7 +70,7 @@ def recover(src: Path, writer: BagWriter) -> dict:
                     if cid is not None:
                         writer.write(cid, record.log_time, record.publish_time, record.data)
                         report['messages'] += 1
-        except (McapError, ValueError, EOFError, OSError, KeyError, struct.error) as exc:
+        except DAMAGE_ERRORS as exc:
             report['stopped_at'] = f.tell()
             report['reason'] = f'{type(exc).__name__}: {exc}'.strip()
     report['skipped_channels'] = len(skipped)
