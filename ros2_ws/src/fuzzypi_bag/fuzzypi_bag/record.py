@@ -93,6 +93,9 @@ class Recorder(Node):
             raise ConfigError('flush_period, discovery_period and queue_depth must be positive.')
         declared = self.declare_parameter('topic_types', Parameter.Type.STRING_ARRAY).value
         self.declared = parse_topic_types(declared or [])
+        for msgtype in self.declared.values():  # refuse uninstalled types before the bag exists
+            message_class(msgtype)
+            complete_definition(msgtype)
         self.sim_time = self.get_parameter('use_sim_time').value
         if self.sim_time and self.topics_wanted and CLOCK_TOPIC not in self.topics_wanted:
             self.topics_wanted.append(CLOCK_TOPIC)
