@@ -5,6 +5,7 @@
 # everything cleanly when the reach ends, then analyse the bags into results/.
 #
 #   scripts/run_experiment.sh [--only <condition>_<controller>]... [--no-analysis]
+#       [--experiment config/experiment.yaml] [--bags bags] [--results results] [--duration S]
 #
 # Ctrl-C, or any node dying, stops the whole graph (SIGINT, then SIGTERM, then SIGKILL), leaves no
 # process behind and keeps what was recorded. Node logs: bags/<run>/logs/<node>.log.
@@ -12,34 +13,41 @@ set -uo pipefail
 set -m  # each node in its own process group, with default signal dispositions
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-cd "$ROOT"
 # A domain of its own unless the caller chose one, so that no other graph on this machine
 # (another run, a node started by hand) can answer our lockstep steps.
 if [ -z "${ROS_DOMAIN_ID:-}" ]; then
   ROS_DOMAIN_ID=$((150 + $$ % 80)); export ROS_DOMAIN_ID
 fi
 # shellcheck disable=SC1091
-source scripts/env.sh
+source "$ROOT/scripts/env.sh"
 echo "run_experiment: ROS_DOMAIN_ID=$ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE=$ROS_AUTOMATIC_DISCOVERY_RANGE"
 
-only=(); analyse=1
+# Paths given on the command line are the caller's, relative to where the caller stands.
+only=(); analyse=1; DURATION=""
+EXPERIMENT="$ROOT/config/experiment.yaml"; BAGS="$ROOT/bags"; RESULTS="$ROOT/results"
 while [ $# -gt 0 ]; do
   case "$1" in
     --only) only+=("$2"); shift 2 ;;
     --no-analysis) analyse=0; shift ;;
-    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    --experiment) EXPERIMENT="$(realpath -m "$2")"; shift 2 ;;
+    --bags) BAGS="$(realpath -m "$2")"; shift 2 ;;
+    --results) RESULTS="$(realpath -m "$2")"; shift 2 ;;
+    --duration) DURATION="$2"; shift 2 ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
     *) echo "run_experiment: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
 
 experiment() {  # experiment <key>: print a value of config/experiment.yaml
   python -c 'import sys, yaml
-d = yaml.safe_load(open("config/experiment.yaml"))
+d = yaml.safe_load(open(sys.argv[2]))
 v = d[sys.argv[1]]
 print("\n".join(f"{k}={x}" for k, x in v.items()) if isinstance(v, dict)
-      else "\n".join(map(str, v)) if isinstance(v, list) else v)' "$1"
+      else "\n".join(map(str, v)) if isinstance(v, list) else v)' "$1" "$EXPERIMENT"
 }
-DURATION="$(experiment duration)"
+cd "$ROOT"
+[ -f "$EXPERIMENT" ] || { echo "run_experiment: no experiment file $EXPERIMENT" >&2; exit 2; }
+[ -n "$DURATION" ] || DURATION="$(experiment duration)"
 mapfile -t CONDITIONS < <(experiment conditions)
 mapfile -t CONTROLLERS < <(experiment controllers)
 mapfile -t TOPICS < <(experiment record_topics)
@@ -85,13 +93,13 @@ progress_of() {  # last "sim_time=" figure the simulator logged
 run_one() {  # run_one <condition> <payload kg> <controller>; returns non-zero on failure
   local condition="$1" payload="$2" controller="$3"
   local run="${condition}_${controller}"
-  local bag="bags/$run"
-  rm -rf "$bag"; mkdir -p "bags/.logs/$run"
-  LOG_DIR="bags/.logs/$run"
+  local bag="$BAGS/$run"
+  rm -rf "$bag"; mkdir -p "$BAGS/.logs/$run"
+  LOG_DIR="$BAGS/.logs/$run"
   local topics; topics="[$(IFS=,; echo "${TOPICS[*]}")]"
 
   start_node recorder fuzzypi_bag bag_record --ros-args -p use_sim_time:=true \
-    -p output:="$ROOT/$bag" -p topics:="$topics"
+    -p output:="$bag" -p topics:="$topics"
   start_node ik fuzzypi_control ik_node --ros-args \
     --params-file config/robot.yaml --params-file config/ik.yaml
   start_node controller fuzzypi_control fuzzy_pi_node --ros-args \
@@ -138,11 +146,12 @@ for entry in "${CONDITIONS[@]}"; do
     run_one "$condition" "$payload" "$controller" || { status=1; break 2; }
   done
 done
-rmdir bags/.logs 2>/dev/null || true
+rmdir "$BAGS/.logs" 2>/dev/null || true
 echo "run_experiment: graph runs took $((SECONDS - start)) s"
 [ "$status" = 0 ] || exit "$status"
 [ "$interrupted" = 0 ] || exit 130
 
 if [ "$analyse" = 1 ]; then
-  scripts/run_node.sh fuzzypi_experiments analyze --bags bags --out results || exit 1
+  scripts/run_node.sh fuzzypi_experiments analyze --bags "$BAGS" --out "$RESULTS" \
+    --experiment "$EXPERIMENT" || exit 1
 fi

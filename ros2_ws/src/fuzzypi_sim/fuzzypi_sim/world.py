@@ -146,6 +146,30 @@ def _tuple(values: Sequence[float], n: int, name: str) -> tuple[float, ...]:
     return out
 
 
+# WorldConfig fields as ROS parameters (see WorldConfig.from_parameters).
+PARAMETER_SCALARS = (
+    'urdf_path',
+    'ee_link',
+    'physics_step',
+    'payload_mass',
+    'payload_radius',
+    'friction',
+    'solver_iterations',
+    'settle_time',
+    'gyro_noise',
+    'accel_noise',
+    'noise_seed',
+    'fall_tilt',
+    'fall_height',
+)
+PARAMETER_VECTORS = ('initial_arm', 'arm_kv', 'arm_ki', 'payload_offset')
+PARAMETER_MAPS = ('hold_gains', 'joint_friction', 'hold_posture')  # one parameter per key
+
+
+def _map_value(value: object) -> object:
+    return tuple(float(v) for v in value) if isinstance(value, (list, tuple)) else float(value)
+
+
 @dataclass(frozen=True)
 class WorldConfig:
     """Every parameter of the simulated world. Units SI; angles rad."""
@@ -210,6 +234,32 @@ class WorldConfig:
     def physics_steps(self) -> int:
         """Physics steps per control period."""
         return round(self.control_period / self.physics_step)
+
+    @classmethod
+    def from_parameters(cls, params: Mapping[str, object]) -> WorldConfig:
+        """Config from flat ROS parameters (config/robot.yaml + config/sim.yaml, maps as dotted
+        names such as ``hold_gains.knee_pitch``); a missing one keeps its default, other keys
+        are ignored. ``sim_node`` and the in-process batch runner both build the world this way.
+        """
+        defaults = cls()
+        values: dict[str, object] = {}
+        for name in PARAMETER_SCALARS:
+            if name in params:
+                values[name] = type(getattr(defaults, name))(params[name])
+        for name in PARAMETER_VECTORS:
+            if name in params:
+                values[name] = tuple(params[name])
+        if 'arm_joints' in params:
+            values['arm_joints'] = tuple(params['arm_joints'])
+        for name in ('base_link', 'control_period'):
+            if name in params:
+                values[name] = type(getattr(defaults, name))(params[name])
+        for name in PARAMETER_MAPS:
+            values[name] = {
+                key: _map_value(params.get(f'{name}.{key}', default))
+                for key, default in getattr(defaults, name).items()
+            }
+        return cls(**values)
 
 
 @dataclass(frozen=True)

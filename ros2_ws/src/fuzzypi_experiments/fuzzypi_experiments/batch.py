@@ -1,0 +1,197 @@
+"""The experiment in one process: the same core classes as the graph, no ROS in between.
+
+One control step k here is exactly what the lockstep graph does with step k:
+
+1. the world's state k (``HumanoidWorld.state()``), stamped ``k * control_period`` in integer ns;
+2. what ``ik_node`` does with ``/joint_states`` + ``/torso/pose``: arm joints by name, torso
+   transform from its position and quaternion, end-effector position ``T_wt @ fk(q)``;
+3. what ``fuzzy_pi_node`` does with ``/ee/pose`` + ``/torso/angular_momentum``:
+   ``EndEffectorController.update(stamp_ns * 1e-9, p, h)``;
+4. what ``ik_node`` does with ``/fuzzy_pi/cmd_vel``: world velocity into torso axes with the
+   torso orientation of the same step, ``IKSolver.solve(q, v, control_period)``;
+5. what ``sim_node`` does with ``/arm_controller/commands``: ``check_command`` against the
+   velocity limits, then ``HumanoidWorld.step``.
+
+Every value crosses the graph as an IEEE double (CDR float64) and every conversion above is the
+node's own, so a lockstep graph run and a batch run of the same case give identical numbers; the
+parameters come from the same YAML files through ``params.node_parameters``. The run ends as the
+graph's does: the sim stops after ``duration`` and the controller answers that last state too.
+
+    batch_run [--only no_mass_pi] [--duration 10] [--out results/batch.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import yaml
+from fuzzypi_control.controllers import EndEffectorController, config_from_parameters
+from fuzzypi_control.ik import IKConfig, IKSolver
+from fuzzypi_control.kinematics import ArmKinematics, matrix_from_pose
+from fuzzypi_sim.commands import check_command
+from fuzzypi_sim.world import HumanoidWorld, WorldConfig
+
+from fuzzypi_experiments.analysis import RunSeries, mean_abs_deviation
+from fuzzypi_experiments.params import node_parameters, resolve_path
+
+ROBOT = 'config/robot.yaml'
+NODE_FILES = {
+    'sim_node': (ROBOT, 'config/sim.yaml'),
+    'ik_node': (ROBOT, 'config/ik.yaml'),
+    'fuzzy_pi_node': (ROBOT, 'config/fuzzy_pi.yaml'),
+}
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run of the experiment: a payload and a controller mode."""
+
+    condition: str
+    payload_mass: float
+    controller: str
+
+    @property
+    def name(self) -> str:
+        return f'{self.condition}_{self.controller}'
+
+
+def experiment_cases(experiment_file: str = 'config/experiment.yaml') -> tuple[list[Case], dict]:
+    """The cases of config/experiment.yaml, in the order run_experiment.sh runs them."""
+    experiment = yaml.safe_load(resolve_path(experiment_file).read_text())
+    cases = [
+        Case(condition, float(mass), controller)
+        for condition, mass in experiment['conditions'].items()
+        for controller in experiment['controllers']
+    ]
+    return cases, experiment
+
+
+def run_case(
+    case: Case, duration: float, progress: Callable[[float], None] | None = None
+) -> RunSeries:
+    """Run one case for ``duration`` sim seconds; one row per control step, as the bag has."""
+    sim = node_parameters('sim_node', NODE_FILES['sim_node'], {'payload_mass': case.payload_mass})
+    ik = node_parameters('ik_node', NODE_FILES['ik_node'])
+    ctl = node_parameters('fuzzy_pi_node', NODE_FILES['fuzzy_pi_node'], {'mode': case.controller})
+
+    kinematics = ArmKinematics.from_urdf(
+        resolve_path(ik['urdf_path']), ik['base_link'], ik['ee_link'], list(ik['arm_joints'])
+    )
+    solver = IKSolver(kinematics, IKConfig.from_mapping(ik))
+    controller = EndEffectorController(config_from_parameters(ctl))
+    dt = float(ik['control_period'])
+    period_ns = round(float(sim['control_period']) * 1e9)
+    stop_ns = round(float(duration) * 1e9)
+
+    rows: dict[str, list] = {
+        k: []
+        for k in (
+            't',
+            'desired',
+            'measured',
+            'command',
+            'kp',
+            'ki',
+            'saturated',
+            'stamp',
+            'momentum',
+            'pitch',
+        )
+    }
+    with HumanoidWorld(WorldConfig.from_parameters(sim)) as world:
+        limits = np.asarray(world.velocity_limits, dtype=float)
+        index = {name: i for i, name in enumerate(world.state().joint_names)}
+        arm = [index[j] for j in kinematics.joint_names]
+        state = world.state()
+        step = 0
+        while True:
+            stamp_ns = step * period_ns
+            q = np.array([float(state.positions[i]) for i in arm])
+            T_wt = matrix_from_pose(
+                [float(v) for v in state.torso_position],
+                [float(v) for v in state.torso_orientation],
+            )
+            p = [float(v) for v in (T_wt @ kinematics.fk(q))[:3, 3]]
+            h = [float(v) for v in state.angular_momentum]
+            out = controller.update(stamp_ns * 1e-9, p, h)
+            rows['t'].append(out.trajectory_time)
+            rows['stamp'].append(stamp_ns * 1e-9)
+            rows['desired'].append([a.desired for a in out.axes])
+            rows['measured'].append([a.measured for a in out.axes])
+            rows['command'].append([a.command for a in out.axes])
+            rows['kp'].append([a.kp for a in out.axes])
+            rows['ki'].append([a.ki for a in out.axes])
+            rows['saturated'].append([a.saturated for a in out.axes])
+            rows['momentum'].append(h)
+            rows['pitch'].append(state.torso_pitch)
+            if stamp_ns >= stop_ns or state.fallen:
+                break
+            v_world = np.array([float(v) for v in out.velocity])
+            result = solver.solve(q, T_wt[:3, :3].T @ v_world, dt)
+            check = check_command([float(v) for v in result.qdot], limits)
+            state = world.step(check.velocities)
+            step += 1
+            if progress is not None and step % 250 == 0:
+                progress(step * period_ns * 1e-9)
+    stamps = np.array(rows['stamp'])
+    return RunSeries(
+        name=case.name,
+        t=np.array(rows['t'], dtype=float),
+        desired=np.array(rows['desired'], dtype=float),
+        measured=np.array(rows['measured'], dtype=float),
+        command=np.array(rows['command'], dtype=float),
+        kp=np.array(rows['kp'], dtype=float),
+        ki=np.array(rows['ki'], dtype=float),
+        saturated=np.array(rows['saturated'], dtype=bool),
+        momentum_t=stamps,
+        momentum=np.array(rows['momentum'], dtype=float),
+        pitch_t=stamps,
+        pitch=np.array(rows['pitch'], dtype=float),
+        t0=float(stamps[0] - rows['t'][0]),
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description='Run the experiment in-process (no ROS).')
+    parser.add_argument('--only', action='append', default=[], help='<condition>_<controller>')
+    parser.add_argument('--duration', type=float, help='sim seconds (default: experiment.yaml)')
+    parser.add_argument('--experiment', default='config/experiment.yaml')
+    parser.add_argument('--out', default='results/batch.json', help='deviation table (JSON)')
+    args = parser.parse_args(argv)
+    cases, experiment = experiment_cases(args.experiment)
+    if args.only:
+        unknown = set(args.only) - {c.name for c in cases}
+        if unknown:
+            parser.error(f'unknown case(s) {sorted(unknown)}; known: {[c.name for c in cases]}')
+        cases = [c for c in cases if c.name in args.only]
+    duration = float(args.duration or experiment['duration'])
+    table: dict = {}
+    for case in cases:
+        start = time.monotonic()
+
+        def show(t: float, name: str = case.name) -> None:
+            print(f'\r[{name}] sim time {t:5.2f} / {duration} s', end='', flush=True)
+
+        series = run_case(case, duration, show)
+        wall = time.monotonic() - start
+        dev = mean_abs_deviation(series, float(experiment['metric_start']))
+        table.setdefault(case.condition, {})[case.controller] = dev
+        print(
+            f'\r[{case.name}] {duration} s in {wall:.1f} s ({duration / wall:.1f}x real time): '
+            + '  '.join(f'{a}={v:.5f} m' for a, v in dev.items())
+        )
+    out = resolve_path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(table, indent=2, sort_keys=True) + '\n')
+    print(f'batch_run: wrote {out}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
