@@ -10,6 +10,10 @@
     mode: lockstep
     # Wall seconds without an answer before the same state is published again (lockstep).
     lockstep_resend_timeout: 2.0
+    # Lockstep: step 0 waits until /joint_states and /torso/angular_momentum each have this
+    # many subscribers (1: the controller side; run_experiment.sh asks 2 so that its recorder
+    # sees step 0 too).
+    lockstep_min_subscribers: 1
     # Realtime watchdog: arm velocities go to zero when no valid command arrived for this long
     # (measured on arrival, wall clock). 0 disables it; negative is refused at start.
     # 0.1 s = 25 control periods: rides over a few late commands, stops a dead controller fast.

@@ -98,15 +98,16 @@ run_one() {  # run_one <condition> <payload kg> <controller>; returns non-zero o
   LOG_DIR="$BAGS/.logs/$run"
   local topics; topics="[$(IFS=,; echo "${TOPICS[*]}")]"
 
-  start_node recorder fuzzypi_bag bag_record --ros-args -p use_sim_time:=true \
-    -p output:="$bag" -p topics:="$topics"
+  start_node recorder fuzzypi_bag bag_record --ros-args --params-file config/bag.yaml \
+    -p bag_record:output:="$bag" -p bag_record:topics:="$topics"
   start_node ik fuzzypi_control ik_node --ros-args \
     --params-file config/robot.yaml --params-file config/ik.yaml
   start_node controller fuzzypi_control fuzzy_pi_node --ros-args \
     --params-file config/robot.yaml --params-file config/fuzzy_pi.yaml -p fuzzy_pi_node:mode:="$controller"
   start_node sim fuzzypi_sim sim_node --ros-args \
     --params-file config/robot.yaml --params-file config/sim.yaml \
-    -p sim_node:payload_mass:="$payload" -p sim_node:stop_after:="$DURATION"
+    -p sim_node:payload_mass:="$payload" -p sim_node:stop_after:="$DURATION" \
+    -p sim_node:lockstep_min_subscribers:=2
 
   local sim_pid="${PIDS[-1]}" i last="" last_change=$SECONDS t failed=""
   while kill -0 "$sim_pid" 2>/dev/null; do
@@ -148,8 +149,8 @@ for entry in "${CONDITIONS[@]}"; do
 done
 rmdir "$BAGS/.logs" 2>/dev/null || true
 echo "run_experiment: graph runs took $((SECONDS - start)) s"
-[ "$status" = 0 ] || exit "$status"
 [ "$interrupted" = 0 ] || exit 130
+[ "$status" = 0 ] || exit "$status"
 
 if [ "$analyse" = 1 ]; then
   scripts/run_node.sh fuzzypi_experiments analyze --bags "$BAGS" --out "$RESULTS" \

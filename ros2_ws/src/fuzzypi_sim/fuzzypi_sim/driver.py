@@ -81,6 +81,7 @@ class DriverParams:
     world_frame: str
     base_link: str
     arm_joints: tuple[str, ...]
+    lockstep_min_subscribers: int = 1
 
     def __post_init__(self) -> None:
         if self.mode not in ('lockstep', 'realtime'):
@@ -98,6 +99,10 @@ class DriverParams:
             raise SimConfigError(f'stop_after must be >= 0 s (0 = forever), got {self.stop_after}')
         if not self.arm_joints:
             raise SimConfigError("'arm_joints' parameter is empty")
+        if self.lockstep_min_subscribers < 1:
+            raise SimConfigError(
+                f'lockstep_min_subscribers must be >= 1, got {self.lockstep_min_subscribers}'
+            )
 
 
 def stamp(step: int, period_ns: int) -> Time:
@@ -176,6 +181,7 @@ class DriverNode(Node):
             world_frame=d('world_frame', 'world').value,
             base_link=d('base_link', 'torso').value,
             arm_joints=tuple(d('arm_joints', list(ARM_JOINTS)).value),
+            lockstep_min_subscribers=int(d('lockstep_min_subscribers', 1).value),
         )
 
     # ---- lockstep -----------------------------------------------------------------------------
@@ -183,10 +189,13 @@ class DriverNode(Node):
         missing = []
         if self._sub_cmd.get_publisher_count() < 1:
             missing.append(f'a publisher on {COMMAND_TOPIC}')
-        if self._pub_joints.get_subscription_count() < 1:
-            missing.append('a subscriber on /joint_states')
-        if self._pub_momentum.get_subscription_count() < 1:
-            missing.append('a subscriber on /torso/angular_momentum')
+        n = self.params.lockstep_min_subscribers
+        for pub, topic in (
+            (self._pub_joints, '/joint_states'),
+            (self._pub_momentum, '/torso/angular_momentum'),
+        ):
+            if pub.get_subscription_count() < n:
+                missing.append(f'{n} subscriber(s) on {topic}')
         return missing
 
     def _lockstep_tick(self) -> None:

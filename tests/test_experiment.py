@@ -1,0 +1,187 @@
+"""The paper's experiment end to end: graph runs, bags, analysis, batch identity, clean stops."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from fuzzypi_bag.reader import BagReader
+from fuzzypi_experiments.analysis import load_run
+from fuzzypi_experiments.batch import Case, run_case
+from graph import ROOT, wait_until
+
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
+RUN = ROOT / 'scripts' / 'run_experiment.sh'
+DURATION = 1.2  # s of sim time per run: 300 control steps
+STEPS = round(DURATION / 0.004)
+
+
+@pytest.fixture(scope='module')
+def short_experiment(tmp_path_factory) -> Path:
+    """All four runs of config/experiment.yaml, shortened, with the metric from 0.6 s."""
+    base = tmp_path_factory.mktemp('experiment')
+    experiment = yaml.safe_load((ROOT / 'config/experiment.yaml').read_text())
+    experiment['duration'] = DURATION
+    experiment['metric_start'] = 0.6
+    (base / 'experiment.yaml').write_text(yaml.safe_dump(experiment))
+    result = subprocess.run(
+        [
+            str(RUN),
+            '--experiment',
+            str(base / 'experiment.yaml'),
+            '--bags',
+            str(base / 'bags'),
+            '--results',
+            str(base / 'results'),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    return base
+
+
+def test_every_run_is_recorded_with_no_message_lost(short_experiment):
+    for run in ('no_mass_pi', 'no_mass_fuzzy_pi', 'mass_pi', 'mass_fuzzy_pi'):
+        bag = short_experiment / 'bags' / run
+        assert (bag / 'metadata.yaml').is_file()
+        with BagReader(bag) as reader:
+            counts = {name: t.count for name, t in reader.topics.items()}
+        # The sim publishes states 0..STEPS; every node answers each of them once.
+        assert counts == dict.fromkeys(
+            [
+                '/clock',
+                '/joint_states',
+                '/imu/torso',
+                '/torso/angular_momentum',
+                '/torso/pose',
+                '/ee/pose',
+                '/ee/target',
+                '/fuzzy_pi/cmd_vel',
+                '/fuzzy_pi/state',
+                '/arm_controller/commands',
+            ],
+            STEPS + 1,
+        ), run
+        sim_log = (bag / 'logs' / 'sim.log').read_text()
+        assert f'ok={STEPS}' in sim_log and 'unexpected=0' in sim_log
+
+
+def test_analysis_writes_table_report_and_figures(short_experiment):
+    results = short_experiment / 'results'
+    table = json.loads((results / 'table2.json').read_text())
+    for condition in ('no_mass', 'mass'):
+        for controller in ('pi', 'fuzzy_pi'):
+            dev = table['ours'][condition][controller]
+            assert set(dev) == {'x', 'y', 'z'}
+            assert all(0 <= v < 0.5 for v in dev.values())
+    assert table['paper']['mass']['fuzzy_pi']['x'] == pytest.approx(0.02053)
+    # the fuzzy runs really schedule their gains, the PI runs never do
+    assert table['ours']['mass']['pi'] != table['ours']['mass']['fuzzy_pi']
+    pngs = sorted(p.name for p in results.glob('*.png'))
+    assert [p for p in pngs if p.startswith('fig')] == [
+        'fig10_z_gains.png',
+        'fig6_x_position.png',
+        'fig7_y_position.png',
+        'fig8_z_position.png',
+        'fig9_x_gains.png',
+    ]
+    for png in results.glob('*.png'):
+        assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and png.stat().st_size > 10_000
+    report = (results / 'report.md').read_text()
+    assert '| X (m) |' in report and 'Fuzzy-PI' in report
+
+
+def test_graph_and_batch_runs_are_identical(short_experiment):
+    for case in (Case('mass', 5.0, 'fuzzy_pi'), Case('no_mass', 0.0, 'pi')):
+        graph = load_run(short_experiment / 'bags' / case.name)
+        batch = run_case(case, DURATION)
+        assert len(graph.t) == len(batch.t) == STEPS + 1
+        for field in ('t', 'desired', 'measured', 'command', 'kp', 'ki'):
+            assert np.array_equal(getattr(graph, field), getattr(batch, field)), (case, field)
+        assert np.array_equal(graph.momentum, batch.momentum)
+
+
+def _our_processes(marker: str) -> list[tuple[int, str]]:
+    """(pid, command line) of every live process whose environment carries ``marker``."""
+    found = []
+    for proc in Path('/proc').iterdir():
+        if not proc.name.isdigit() or int(proc.name) == os.getpid():
+            continue
+        try:
+            environ = (proc / 'environ').read_bytes()
+            cmdline = (proc / 'cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace')
+            state = (proc / 'stat').read_text().rsplit(')', 1)[1].split()[0]
+        except OSError:
+            continue
+        if f'FUZZYPI_TEST_RUN={marker}'.encode() in environ.split(b'\0') and state != 'Z':
+            found.append((int(proc.name), cmdline))
+    return found
+
+
+def _start(tmp_path: Path, duration: float) -> subprocess.Popen:
+    return subprocess.Popen(
+        [
+            str(RUN),
+            '--only',
+            'mass_fuzzy_pi',
+            '--duration',
+            str(duration),
+            '--bags',
+            str(tmp_path / 'bags'),
+            '--no-analysis',
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+        env={**os.environ, 'FUZZYPI_TEST_RUN': str(tmp_path)},
+    )
+
+
+def _wait_for_progress(tmp_path: Path) -> None:
+    log = tmp_path / 'bags' / '.logs' / 'mass_fuzzy_pi' / 'sim.log'
+    wait_until(
+        lambda: log.exists() and 'sim_time=1.000' in log.read_text(),
+        120,
+        'the graph to simulate 1 s',
+    )
+
+
+def test_ctrl_c_stops_the_whole_graph_and_keeps_the_bag(tmp_path):
+    proc = _start(tmp_path, 30.0)
+    _wait_for_progress(tmp_path)
+    assert len(_our_processes(str(tmp_path))) >= 5  # the script and its four nodes
+    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in the terminal sends
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, out
+    assert 'interrupted' in out
+    time.sleep(0.5)
+    assert _our_processes(str(tmp_path)) == []
+    bag = tmp_path / 'bags' / 'mass_fuzzy_pi'
+    with BagReader(bag) as reader:
+        states = reader.topics['/fuzzy_pi/state'].count
+    assert states >= 250  # at least the first simulated second, finalised and readable
+
+
+def test_a_crashed_node_stops_the_graph(tmp_path):
+    proc = _start(tmp_path, 30.0)
+    _wait_for_progress(tmp_path)
+    ik = [pid for pid, cmd in _our_processes(str(tmp_path)) if '/ik_node --ros-args' in cmd]
+    assert ik, 'ik_node is not running'
+    for pid in ik:
+        os.kill(pid, signal.SIGKILL)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 1, out
+    assert 'ik exited early' in out
+    time.sleep(0.5)
+    assert _our_processes(str(tmp_path)) == []
+    assert (tmp_path / 'bags' / 'mass_fuzzy_pi' / 'metadata.yaml').is_file()
