@@ -51,7 +51,8 @@ def run() -> list[BenchResult]:
     model, data, base_id, ee_id, idx_q = _pinocchio_arm(urdf, r['base_link'], r['ee_link'], joints)
     cfg = IKConfig()
     mid, inv_rng = _mid_and_inverse_range(kin.limits.lower, kin.limits.upper)
-    q = np.array([-0.35, -0.10, 0.0, -1.30, 0.0, 0.0, -0.25])  # sim.yaml's initial arm
+    sim = yaml.safe_load((ROOT / 'config/sim.yaml').read_text())['/**']['ros__parameters']
+    q = np.array(sim['initial_arm'])  # where every run starts
     x = np.array([0.05, -0.02, 0.03])
     qp = pin.neutral(model)
     qp[idx_q] = q

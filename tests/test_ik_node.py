@@ -39,7 +39,9 @@ ARGS = [
     '--params-file',
     str(CONFIG / 'ik.yaml'),
 ]
-Q = np.array([-0.35, -0.10, 0.0, -1.30, 0.0, 0.0, -0.25])  # sim.yaml's initial_arm
+Q = np.array(
+    yaml.safe_load((CONFIG / 'sim.yaml').read_text())['/**']['ros__parameters']['initial_arm']
+)
 TORSO = ([0.02, -0.01, 1.09], [0.0, math.sin(0.03), 0.0, math.cos(0.03)])  # leaning 3.4 deg
 
 

@@ -14,7 +14,9 @@ setup(
     zip_safe=True,
     maintainer='fuzzypi maintainers',
     maintainer_email='maintainers@fuzzypi.dev',
-    description='PoE inverse kinematics and adaptive Fuzzy-PI end-effector control (the controller side).',
+    description=(
+        'PoE inverse kinematics and adaptive Fuzzy-PI end-effector control (the controller side).'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
