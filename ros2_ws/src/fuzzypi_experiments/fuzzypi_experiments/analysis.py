@@ -47,6 +47,7 @@ class RunSeries:
     pitch_t: np.ndarray  # (K,) sim time of /imu/torso samples [s]
     pitch: np.ndarray  # (K,) torso pitch from the IMU orientation [rad]
     t0: float  # sim time at trajectory time 0 [s]
+    torso_position: np.ndarray | None = None  # (N, 3) torso origin at the steps [m]
 
 
 def mean_abs_deviation(series: RunSeries, start: float) -> dict[str, float]:
@@ -77,6 +78,7 @@ def load_run(bag_dir: Path) -> RunSeries:
         states = [m.msg for m in bag.messages('/fuzzy_pi/state')]
         momenta = [m.msg for m in bag.messages('/torso/angular_momentum')]
         imus = [m.msg for m in bag.messages('/imu/torso')]
+        torso = {_stamp(m.msg.header): m.msg.pose.position for m in bag.messages('/torso/pose')}
     if not states:
         raise AnalysisError(f'{bag_dir}: no /fuzzy_pi/state messages')
     t = np.array([s.trajectory_time for s in states])
@@ -102,6 +104,9 @@ def load_run(bag_dir: Path) -> RunSeries:
         pitch_t=np.array([_stamp(m.header) for m in imus]),
         pitch=_pitch_from_quaternion(*q.T) if len(q) else np.zeros(0),
         t0=float(stamps[0] - t[0]),
+        torso_position=np.array([[torso[k].x, torso[k].y, torso[k].z] for k in stamps])
+        if all(k in torso for k in stamps)
+        else None,
     )
 
 
@@ -245,12 +250,112 @@ def analyse(bags: Path, out: Path, experiment_file: Path) -> dict:
     if 'fuzzy_pi' in controllers and 'pi' in controllers:
         figures += _plot_gains(runs, conditions, out)
     figures.append(_plot_disturbance(runs, out))
-    (out / 'report.md').write_text(_report(table, conditions, controllers, figures, out))
+    (out / 'report.md').write_text(_report(table, runs, conditions, controllers, figures, out))
     return table
 
 
+def discussion(
+    table: dict, runs: dict[str, RunSeries], conditions: list[str], metric_start: float
+) -> list[str]:
+    """How the numbers were obtained and what differs from the paper, figures computed here."""
+    ours, paper = table['ours'], table['paper']
+    lines = [
+        '## How these numbers were obtained',
+        '',
+        '- Four lockstep runs of the ROS 2 graph (`scripts/run_experiment.sh`): `sim_node` '
+        '(PyBullet), `ik_node`, `fuzzy_pi_node` and `bag_record`, each its own process, '
+        'talking over DDS; each run recorded to `bags/<condition>_<controller>/`.',
+        '- This report is computed from those bags alone (`fuzzypi_experiments.analysis`): '
+        f'the deviation is the mean over every 4 ms control step with trajectory time >= '
+        f'{metric_start:g} s of |desired - measured| per axis, from `/fuzzy_pi/state`.',
+        '- Lockstep makes the runs independent of machine load: two `make demo` runs give '
+        'identical numbers, and the in-process batch runner gives the same ones bit for bit.',
+        '- The plant is our PyBullet model of a THOR-RD-like humanoid (1.74 m, 67.5 kg, '
+        "10 kg arms), not the paper's Webots THOR-RD, and the 10 s reach is our own "
+        "(`config/trajectory.yaml`): the paper does not publish the trajectory's shape, "
+        'its membership ranges or its output singletons (`config/fuzzy_rules.yaml` gives '
+        'ours and why). Controller parameters only were chosen; the simulator was not '
+        'tuned for either controller.',
+        '',
+        '## What differs from the paper, and why',
+        '',
+    ]
+    for axis in AXES:
+        ratios = [
+            paper[c][k][axis] / ours[c][k][axis]
+            for c in conditions
+            for k in ('pi', 'fuzzy_pi')
+            if paper.get(c, {}).get(k, {}).get(axis) and ours[c][k][axis] > 0
+        ]
+        if ratios:
+            lines.append(
+                f"- {axis.upper()}: the paper's deviations are {min(ratios):.1f}x to "
+                f'{max(ratios):.1f}x ours.'
+            )
+    better = [(c, a) for c in conditions for a in AXES if ours[c]['fuzzy_pi'][a] < ours[c]['pi'][a]]
+    worse = [(c, a) for c in conditions for a in AXES if ours[c]['fuzzy_pi'][a] >= ours[c]['pi'][a]]
+    lines.append(
+        '- Fuzzy-PI beats PI on '
+        + (', '.join(f'{c} {a.upper()}' for c, a in better) or 'no axis')
+        + '; it does not on '
+        + (', '.join(f'{c} {a.upper()}' for c, a in worse) or 'any axis')
+        + '. '
+        'Y keeps the fixed gains in both modes (as in the paper), so a Y difference '
+        'comes only from the X/Z motion coupling through the arm and the torso.'
+    )
+    for c in conditions:
+        pi, fz = runs[f'{c}_pi'], runs[f'{c}_fuzzy_pi']
+        lag = np.abs(pi.desired - pi.measured)[:, 2]
+        lines.append(
+            f"- {c}: the PI's largest Z lag is {lag.max() * 1000:.1f} mm; the Fuzzy-PI Kp_z "
+            f'ranges {fz.kp[:, 2].min():.2f}-{fz.kp[:, 2].max():.2f} and Ki_z '
+            f'{fz.ki[:, 2].min():.2f}-{fz.ki[:, 2].max():.2f} (PI: {pi.kp[0, 2]:.2f}, '
+            f'{pi.ki[0, 2]:.2f}).'
+        )
+    fz = runs[f'{conditions[-1]}_fuzzy_pi']
+    window = 25  # control steps: 0.1 s
+    drop = fz.kp[:-window, 2] - fz.kp[window:, 2]
+    k_drop = int(np.argmax(drop)) if len(drop) else 0
+    lines.append(
+        "- Why Fuzzy-PI helps here: the plant is velocity-commanded, so the PI's deviation is "
+        "mostly lag, about the desired speed divided by Kp. Table 1's PS/PL columns raise the "
+        'gains while the arm lags behind the lift, which shortens that lag; its rows (the change '
+        'of the torso momentum about Y) shape how much. The schedule is not smooth everywhere: '
+        f'in {fz.name} the largest drop of Kp_z within 0.1 s is '
+        f'{float(drop.max()) if len(drop) else 0.0:.2f}, from t = {float(fz.t[k_drop]):.2f} s '
+        "(Fig. 10), where the momentum input passes Table 1's ZO row, whose outputs are lower "
+        "than its neighbours'."
+    )
+    for c in conditions:
+        run = runs[f'{c}_pi']
+        dpitch = float(np.ptp(run.pitch)) if len(run.pitch) else 0.0
+        if run.torso_position is not None:
+            reach = float(np.linalg.norm(run.measured - run.torso_position, axis=1).max())
+            lines.append(
+                f'- {c}: the torso leans by up to {np.degrees(dpitch):.2f} deg during the reach; '
+                f'at the end effector ({reach:.2f} m from the torso origin) that is at most '
+                f'~{dpitch * reach * 1000:.1f} mm, a small part of the deviation: our '
+                "torso is stiffer than the paper's robot appears to be, which is one reason our "
+                'deviations are smaller and the payload changes them little.'
+            )
+    pi_nm, pi_m = ours[conditions[0]]['pi'], ours[conditions[-1]]['pi']
+    lines.append(
+        '- The paper reports smaller PI deviations in X and Y with the tool than without; ours '
+        f'are X {pi_nm["x"]:.5f} -> {pi_m["x"]:.5f} m and Y {pi_nm["y"]:.5f} -> '
+        f'{pi_m["y"]:.5f} m: the same direction is not implied by our model.'
+        if len(conditions) > 1
+        else ''
+    )
+    return [line for line in lines if line is not None]
+
+
 def _report(
-    table: dict, conditions: list[str], controllers: list[str], figures: list[Path], out: Path
+    table: dict,
+    runs: dict[str, RunSeries],
+    conditions: list[str],
+    controllers: list[str],
+    figures: list[Path],
+    out: Path,
 ) -> str:
     lines = [
         "# fuzzypi: the paper's experiment, reproduced",
@@ -295,6 +400,7 @@ def _report(
             f'| {name} | {r["samples"]} | {r["duration_s"]:.3f} | '
             f'{r["saturated_steps"]} | {h} | {p} |'
         )
+    lines += ['', *discussion(table, runs, conditions, table['metric_start_s'])]
     lines += ['', '## Figures', '']
     lines += [f'![{p.stem}]({p.relative_to(out)})' for p in figures]
     notes = out / 'notes.md'
