@@ -20,6 +20,7 @@ setup(
         'console_scripts': [
             'batch_run = fuzzypi_experiments.batch:main',
             'analyze = fuzzypi_experiments.analysis:main',
+            'graph_composed = fuzzypi_experiments.composed:main',
         ],
     },
 )

@@ -250,6 +250,9 @@ def run(executor: SingleThreadedExecutor, node: Recorder, stop: list[bool]) -> N
 
 
 def main(args: list[str] | None = None) -> int:
+    # Executor: FUZZYPI_EXECUTOR (fuzzypi_bag.executor; default single-threaded).
+    from fuzzypi_bag.executor import ExecutorChoiceError, make_executor
+
     stop: list[bool] = []
 
     def on_signal(signum: int, _frame: object) -> None:
@@ -262,12 +265,12 @@ def main(args: list[str] | None = None) -> int:
     node = None
     code = 0
     try:
+        executor = make_executor()
         node = Recorder()
-        executor = SingleThreadedExecutor()
         executor.add_node(node)
         run(executor, node, stop)
         node.finish()
-    except BagError as exc:
+    except (BagError, ExecutorChoiceError) as exc:
         print(f'bag_record: error: {exc}', file=sys.stderr)
         code = 2
     finally:

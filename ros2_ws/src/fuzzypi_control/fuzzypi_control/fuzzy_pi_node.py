@@ -157,15 +157,19 @@ class FuzzyPINode(Node):
 
 
 def main(args=None) -> int:
+    # Executor: FUZZYPI_EXECUTOR (fuzzypi_control.executor; default single-threaded).
+    from fuzzypi_control.executor import ExecutorChoiceError, make_executor, spin
+
     rclpy.init(args=args)
     try:
+        executor = make_executor()
         node = FuzzyPINode()
-    except ControllerConfigError as exc:
+    except (ControllerConfigError, ExecutorChoiceError) as exc:
         rclpy.logging.get_logger('fuzzy_pi_node').fatal(f'bad configuration: {exc}')
         rclpy.try_shutdown()
         return 1
     try:
-        rclpy.spin(node)
+        spin(node, executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

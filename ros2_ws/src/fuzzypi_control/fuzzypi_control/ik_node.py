@@ -298,14 +298,18 @@ class IKNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    # Executor: FUZZYPI_EXECUTOR (fuzzypi_control.executor; default single-threaded).
+    from fuzzypi_control.executor import ExecutorChoiceError, make_executor, spin
+
     rclpy.init(args=args)
     node = None
     try:
+        executor = make_executor()
         node = IKNode()
-        rclpy.spin(node)
+        spin(node, executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (KinematicsError, IKConfigError) as exc:  # a bad robot model or parameter
+    except (KinematicsError, IKConfigError, ExecutorChoiceError) as exc:  # a bad model/parameter
         rclpy.logging.get_logger('ik_node').fatal(f'cannot start: {exc}')
         return 2
     finally:
