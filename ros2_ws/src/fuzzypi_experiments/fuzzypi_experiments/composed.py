@@ -16,12 +16,15 @@ Parameters come as they do for the separate nodes, all files in one command line
 Each node takes the wildcard sections (``/**``) and its own named section (``ik_node:``,
 ``fuzzy_pi_node:``), as it would alone; give per-node overrides with the ``<node>:`` prefix
 (``-p mode:=pi`` would reach the sim too). The executor is ``FUZZYPI_EXECUTOR``'s choice
-(``single``, the default, or ``events``), as for the separate nodes. Exit code: the sim's.
+(``single``, the default, or ``events``), as for the separate nodes; the EventsExecutor of rclpy
+7.1 cannot run the sim (its command callback takes the message info, see
+fuzzypi_control/executor.py), so ``events`` fails at step 0. Exit code: the sim's.
 """
 
 from __future__ import annotations
 
 import sys
+import time
 
 import rclpy
 from fuzzypi_control.controllers import ControllerConfigError
@@ -38,6 +41,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 NAME = 'graph_composed'
+DRAIN_TIME = 0.5  # wall s: a lockstep step takes a few ms; the last one is answered well within
 START_ERRORS = (
     SimError,
     KinematicsError,
@@ -69,6 +73,13 @@ def main(args: list[str] | None = None) -> int:
             executor.add_node(node)
         while rclpy.ok() and sim.exit_code is None:
             executor.spin_once(timeout_sec=0.1)
+        # The sim's last state (stop_after reached) still reaches the controller, as in the
+        # separate-process graph whose nodes run on until stopped: serve what is queued for a
+        # moment more, without the sim (it awaits no answer now).
+        executor.remove_node(sim)
+        drain_until = time.monotonic() + DRAIN_TIME
+        while rclpy.ok() and time.monotonic() < drain_until:
+            executor.spin_once(timeout_sec=0.05)
         return sim.exit_code or 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0

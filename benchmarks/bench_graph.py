@@ -1,0 +1,481 @@
+"""The whole graph's speed (issue 7): sim seconds per wall second of the 10 s lockstep experiment,
+and CPU seconds per node, for one case (``mass_fuzzy_pi``: the 5 kg tool, Fuzzy-PI).
+
+Variants, each one real run measured in the same ``make bench`` (no number is carried over):
+
+1. the graph as scripts/run_experiment.sh runs it: every node its own process started with
+   scripts/run_node.sh and the same params files, rclpy's ``SingleThreadedExecutor`` (the
+   default), the recorder (bag_record, to a temporary bag) included, as ``make demo`` has it;
+2. the same graph with rclpy's experimental ``EventsExecutor`` (``FUZZYPI_EXECUTOR=events``) in
+   every node process, and, because of what (2) runs into, in the processes whose callbacks it can
+   call (ik_node, fuzzy_pi_node);
+3. sim_node, ik_node and fuzzy_pi_node composed in one process (``graph_composed``) on one
+   executor (single-threaded; events too), the recorder its own process as in (1);
+4. the in-process batch runner (``fuzzypi_experiments.batch.run_case``, no ROS in between).
+
+Rate = ``stop_after`` / (wall time from the sim's ``lockstep: graph complete, publishing step 0``
+to its ``finished: sim_time=...`` log line), both times read from the log stamps (system clock,
+ns); start-up (imports, URDF, the 4 s settle of the stance) is left out, as it is for no run of
+the batch either: the batch's rate is timed around ``run_case``, world building included, and its
+stepping alone is in the note. CPU per node = utime+stime of the node process over that same
+window (/proc/<pid>/stat at step 0 and at ``finished``); the note gives the whole-life figure
+(``os.wait4`` rusage, start-up included; run_node.sh execs the node so its pid is the node's).
+
+Every run has its own DDS domain (100 + pid % 100, as tests/conftest.py), stays on loopback, is
+bounded by timeouts (start, stall, total) and is stopped with SIGINT, then SIGTERM, then SIGKILL
+to each process group; a variant that fails becomes a row with value 0 and the reason in its
+note, never an exception. Ratio columns: each variant against the separate-process
+single-executor graph measured in the same run.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import shutil
+import signal
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from benchmarks.common import BenchResult
+
+ROOT = Path(os.environ.get('FUZZYPI_ROOT', Path(__file__).resolve().parents[1]))
+RUN_NODE = ROOT / 'scripts' / 'run_node.sh'
+DURATION = 10.0  # s of sim time: the paper's reach, config/experiment.yaml `duration`
+PAYLOAD = 5.0  # kg: the `mass` condition
+CONTROLLER = 'fuzzy_pi'
+START_TIMEOUT = 60.0  # wall s from launch to step 0 (imports, URDF, settle, discovery)
+STALL_TIMEOUT = 30.0  # wall s without a new sim progress line = a stuck graph
+RUN_TIMEOUT = 150.0  # wall s from step 0 to the end, whatever the progress
+STOP_WAIT = 5.0  # wall s per signal (SIGINT, SIGTERM, SIGKILL) when stopping a process
+GOAL_GRAPH = 'graph >= 3x real time'
+GOAL_BATCH = 'batch >= 10x'
+RATE_UNIT = 'x real time'
+TICK = os.sysconf('SC_CLK_TCK')
+# rcutils' default line, spelled out so the stamps are there whatever the caller's environment.
+LOG_FORMAT = '[{severity}] [{time}] [{name}]: {message}'
+STAMP = re.compile(r'^\[\w+\] \[(\d+\.\d+)\] \[[^\]]*\]: ')
+
+
+def _params(*files: str) -> list[str]:
+    args = ['--ros-args']
+    for f in ('robot', *files):
+        args += ['--params-file', f'config/{f}.yaml']
+    return args
+
+
+SIM_OVERRIDES = [
+    '-p',
+    f'sim_node:payload_mass:={PAYLOAD}',
+    '-p',
+    f'sim_node:stop_after:={DURATION}',
+    # run_experiment.sh's start condition: the recorder sees step 0 too.
+    '-p',
+    'sim_node:lockstep_min_subscribers:=2',
+]
+CONTROLLER_OVERRIDE = ['-p', f'fuzzy_pi_node:mode:={CONTROLLER}']
+
+
+@dataclass
+class Proc:
+    """One node process: its pid is the node's (run_node.sh execs it)."""
+
+    name: str
+    popen: subprocess.Popen
+    log: Path
+    status: int | None = None  # os.wait4 status once reaped
+    cpu_total: float | None = None  # utime + stime over its whole life [s]
+    signals: list[str] = field(default_factory=list)  # what it took to stop it
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+    def reap(self, block: bool = False) -> bool:
+        """Reap the process if it exited (os.wait4 keeps its rusage); True once it has."""
+        if self.status is not None:
+            return True
+        try:
+            pid, status, usage = os.wait4(self.pid, 0 if block else os.WNOHANG)
+        except ChildProcessError:
+            self.status = -1
+            return True
+        if pid == 0:
+            return False
+        self.status = status
+        self.cpu_total = usage.ru_utime + usage.ru_stime
+        self.popen.returncode = os.waitstatus_to_exitcode(status)  # Popen must not reap it too
+        return True
+
+    @property
+    def exit_code(self) -> int | None:
+        return None if self.status is None else self.popen.returncode
+
+    def cpu_now(self) -> float | None:
+        """utime + stime so far [s], from /proc (None once gone)."""
+        try:
+            fields_ = Path(f'/proc/{self.pid}/stat').read_text().rsplit(')', 1)[1].split()
+        except OSError:
+            return None
+        return (int(fields_[11]) + int(fields_[12])) / TICK
+
+    def stop(self) -> None:
+        """SIGINT the process group, then SIGTERM, then SIGKILL, STOP_WAIT s each."""
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            if self.reap():
+                return
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(self.pid, sig)
+            self.signals.append(sig.name)
+            deadline = time.monotonic() + STOP_WAIT
+            while time.monotonic() < deadline:
+                if self.reap():
+                    return
+                time.sleep(0.05)
+        self.reap(block=True)
+
+    def last_error(self) -> str:
+        lines = [ln for ln in _read(self.log).splitlines() if ln.strip()]
+        bad = [ln for ln in lines if 'Error' in ln or 'FATAL' in ln or 'ERROR' in ln]
+        return (bad or lines or ['(no output)'])[-1].strip()[:200]
+
+
+@dataclass
+class GraphRun:
+    label: str
+    ok: bool = False
+    rate: float = 0.0  # sim s per wall s, step 0 -> finished
+    window: float = 0.0  # wall s, step 0 -> finished
+    cpu: dict[str, float] = field(default_factory=dict)  # per node over the window [s]
+    cpu_total: dict[str, float] = field(default_factory=dict)  # per node, whole life [s]
+    note: str = ''
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(errors='replace')
+    except OSError:
+        return ''
+
+
+def _stamp_of(log: str, needle: str) -> float | None:
+    for line in log.splitlines():
+        if needle in line:
+            m = STAMP.match(line)
+            if m:
+                return float(m.group(1))
+    return None
+
+
+def _env(executor: str) -> dict[str, str]:
+    env = {
+        **os.environ,
+        'ROS_DOMAIN_ID': str(100 + os.getpid() % 100),
+        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+        'RCUTILS_CONSOLE_OUTPUT_FORMAT': LOG_FORMAT,
+        'RCUTILS_COLORIZED_OUTPUT': '0',
+        'PYTHONUNBUFFERED': '1',
+        'FUZZYPI_EXECUTOR': executor,
+    }
+    env.pop('ROS_STATIC_PEERS', None)
+    return env
+
+
+def run_graph(
+    label: str,
+    nodes: list[tuple[str, str, str, list[str], str]],
+    sim: str,
+    say=print,
+) -> GraphRun:
+    """Start ``nodes`` (name, package, executable, args, executor), the one named ``sim`` last in
+    the list, wait for the sim to finish, stop everything; never raises for a failed graph."""
+    result = GraphRun(label)
+    work = Path(tempfile.mkdtemp(prefix='bench_graph-'))
+    procs: list[Proc] = []
+    try:
+        for name, pkg, exe, args, executor in nodes:
+            args = [a.replace('{work}', str(work)) for a in args]
+            log = work / f'{name}.log'
+            with log.open('w') as out:
+                popen = subprocess.Popen(
+                    [str(RUN_NODE), pkg, exe, *args],
+                    cwd=ROOT,
+                    stdout=out,
+                    stderr=subprocess.STDOUT,
+                    env=_env(executor),
+                    start_new_session=True,  # its own process group, for the stop signals
+                )
+            procs.append(Proc(name, popen, log))
+        _watch(result, procs, sim, say)
+    except Exception as exc:  # a benchmark reports, it does not crash
+        result.ok = False
+        result.note = f'{type(exc).__name__}: {exc}'
+    finally:
+        # Controllers and the sim first, the recorder last (as run_experiment.sh stops them).
+        for p in sorted(procs, key=lambda p: p.name == 'recorder'):
+            p.stop()
+        for p in procs:
+            if p.cpu_total is not None:
+                result.cpu_total[p.name] = p.cpu_total
+        stubborn = [f'{p.name} needed {"+".join(p.signals)}' for p in procs if len(p.signals) > 1]
+        if stubborn:
+            result.note += ('; ' if result.note else '') + 'stop: ' + ', '.join(stubborn)
+        shutil.rmtree(work, ignore_errors=True)
+    return result
+
+
+def _watch(result: GraphRun, procs: list[Proc], sim_name: str, say) -> None:
+    sim = next(p for p in procs if p.name == sim_name)
+    launched = time.monotonic()
+    started_at: float | None = None
+    cpu0: dict[str, float] = {}
+    last_progress: tuple = ()
+    last_change = time.monotonic()
+    while True:
+        time.sleep(0.05)
+        log = _read(sim.log)
+        now = time.monotonic()
+        if started_at is None and 'lockstep: graph complete' in log:
+            started_at = now
+            cpu0 = {p.name: c for p in procs if (c := p.cpu_now()) is not None}
+            say(f'[bench_graph] {result.label}: step 0 after {now - launched:.1f} s')
+        progress = re.findall(r'sim_time=([0-9.]+) rtf=([0-9.]+)', log)
+        if progress and progress[-1] != last_progress:
+            last_progress, last_change = progress[-1], now
+            say(f'[bench_graph] {result.label}: sim_time={progress[-1][0]} rtf={progress[-1][1]}')
+        if 'finished: sim_time=' in log:
+            cpu1 = {p.name: c for p in procs if (c := p.cpu_now()) is not None}
+            if not sim.reap():
+                _wait_exit(sim, 10.0)
+            if sim.exit_code is not None and sim.cpu_total is not None:
+                cpu1[sim.name] = cpu1.get(sim.name, sim.cpu_total)
+            t0 = _stamp_of(log, 'lockstep: graph complete')
+            t1 = _stamp_of(log, 'finished: sim_time=')
+            if t0 is None or t1 is None or t1 <= t0:
+                result.note = 'no log stamps for step 0 / finished (RCUTILS_CONSOLE_OUTPUT_FORMAT?)'
+                return
+            result.window = t1 - t0
+            result.rate = DURATION / result.window
+            result.cpu = {n: cpu1[n] - cpu0[n] for n in cpu0 if n in cpu1}
+            result.ok = sim.exit_code in (0, None)
+            if not result.ok:
+                result.note = f'{sim.name} exited with code {sim.exit_code}'
+            return
+        for p in procs:
+            if p.reap():
+                result.note = f'{p.name} exited with code {p.exit_code}: {p.last_error()}'
+                if started_at is not None:
+                    result.note += f' (after step 0, last sim_time {_last(last_progress)})'
+                else:
+                    result.note += ' (before step 0)'
+                return
+        if started_at is None and now - launched > START_TIMEOUT:
+            result.note = f'no step 0 within {START_TIMEOUT:.0f} s: {sim.last_error()}'
+            return
+        if started_at is not None and now - last_change > STALL_TIMEOUT:
+            result.note = (
+                f'no sim progress for {STALL_TIMEOUT:.0f} s (last sim_time {_last(last_progress)})'
+            )
+            return
+        if started_at is not None and now - started_at > RUN_TIMEOUT:
+            result.note = f'not finished within {RUN_TIMEOUT:.0f} s of step 0'
+            return
+
+
+def _last(progress: tuple) -> str:
+    return progress[0] if progress else '0'
+
+
+def _wait_exit(p: Proc, timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not p.reap():
+        time.sleep(0.02)
+
+
+def _recorder(executor: str) -> tuple[str, str, str, list[str], str]:
+    return (
+        'recorder',
+        'fuzzypi_bag',
+        'bag_record',
+        [
+            '--ros-args',
+            '--params-file',
+            'config/bag.yaml',
+            '-p',
+            'bag_record:output:={work}/bag',
+        ],
+        executor,
+    )
+
+
+def separate_graph(sim: str, ik: str, ctl: str, rec: str) -> list:
+    """run_experiment.sh's graph; each element's last field is its FUZZYPI_EXECUTOR."""
+    return [
+        _recorder(rec),
+        ('ik_node', 'fuzzypi_control', 'ik_node', _params('ik'), ik),
+        (
+            'fuzzy_pi_node',
+            'fuzzypi_control',
+            'fuzzy_pi_node',
+            _params('fuzzy_pi') + CONTROLLER_OVERRIDE,
+            ctl,
+        ),
+        ('sim_node', 'fuzzypi_sim', 'sim_node', _params('sim') + SIM_OVERRIDES, sim),
+    ]
+
+
+def composed_graph(executor: str) -> list:
+    args = _params('sim', 'ik', 'fuzzy_pi') + SIM_OVERRIDES + CONTROLLER_OVERRIDE
+    return [
+        _recorder('single'),
+        ('composed', 'fuzzypi_experiments', 'graph_composed', args, executor),
+    ]
+
+
+def _batch(say=print) -> tuple[float, float, float, str]:
+    """(rate incl. world building, stepping-only rate, CPU s, note) of run_case."""
+    from fuzzypi_experiments.batch import Case, run_case
+
+    first_step: list[float] = []
+
+    def progress(t: float) -> None:
+        if not first_step:
+            first_step.append(time.perf_counter())
+        if round(t * 1000) % 2000 == 0:
+            say(f'[bench_graph] batch: sim_time={t:.3f}')
+
+    cpu0, t0 = time.process_time(), time.perf_counter()
+    series = run_case(Case('mass', PAYLOAD, CONTROLLER), DURATION, progress)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
+    steps = len(series.t) - 1
+    stepping = (steps - 250) * 0.004 / (time.perf_counter() - first_step[0]) if first_step else 0.0
+    return DURATION / wall, stepping, cpu, f'{steps} steps in {wall:.1f} s'
+
+
+def run() -> list[BenchResult]:
+    say = print
+    runs: dict[str, GraphRun] = {}
+    variants = [
+        ('single', 'SingleThreadedExecutor', separate_graph(*['single'] * 4)),
+        ('events_all', 'EventsExecutor in every node', separate_graph(*['events'] * 4)),
+        (
+            'events_ctl',
+            'EventsExecutor in ik_node + fuzzy_pi_node',
+            separate_graph('single', 'events', 'events', 'single'),
+        ),
+        ('composed', 'composed sim+ik+fuzzy, single', composed_graph('single')),
+        ('composed_events', 'composed sim+ik+fuzzy, events', composed_graph('events')),
+    ]
+    for key, label, nodes in variants:
+        sim = 'composed' if key.startswith('composed') else 'sim_node'
+        say(f'[bench_graph] {label}: starting')
+        t = time.monotonic()
+        runs[key] = r = run_graph(label, nodes, sim, say)
+        say(
+            f'[bench_graph] {label}: '
+            + (f'{r.rate:.2f}x real time' if r.ok else f'FAILED: {r.note}')
+            + f' ({time.monotonic() - t:.1f} s)'
+        )
+
+    say('[bench_graph] batch run_case: starting')
+    try:
+        b_rate, b_step, b_cpu, b_note = _batch(say)
+        b_ok = True
+    except Exception as exc:  # reported, not raised
+        b_rate = b_step = b_cpu = 0.0
+        b_note, b_ok = f'FAILED: {type(exc).__name__}: {exc}', False
+    say(f'[bench_graph] batch: {b_rate:.2f}x real time')
+
+    base = runs['single']
+    base_value = base.rate if base.ok else None
+
+    def rate_row(key: str, name: str, extra: str = '') -> BenchResult:
+        r = runs[key]
+        note = f'{DURATION:g} s sim in {r.window:.2f} s wall' if r.ok else f'FAILED: {r.note}'
+        if 'null argument to internal routine' in r.note:
+            note += (
+                " (rclpy 7.1's EventsExecutor cannot call a subscription callback taking the "
+                "message info: sim_node's command callback and bag_record's /clock callback do)"
+            )
+        if r.ok and r.note:
+            note += f' ({r.note})'
+        if r.ok and r.window:
+            note += '; CPU/wall ' + ', '.join(
+                f'{n} {100 * c / r.window:.0f}%' for n, c in sorted(r.cpu.items())
+            )
+        return BenchResult(
+            name,
+            r.rate if r.ok else 0.0,
+            RATE_UNIT,
+            peer='graph 1 proc/node single' if key != 'single' else '',
+            peer_value=base_value if key != 'single' else None,
+            goal=GOAL_GRAPH,
+            note=note + extra,
+        )
+
+    rows = [
+        rate_row(
+            'single',
+            'graph lockstep, 1 process/node, SingleThreadedExecutor',
+            f'; recorder included (bag_record, as make demo); case mass_{CONTROLLER}',
+        ),
+        rate_row('events_all', 'graph lockstep, 1 process/node, EventsExecutor everywhere'),
+        rate_row(
+            'events_ctl',
+            'graph lockstep, EventsExecutor in ik+fuzzy only',
+            '; sim_node and bag_record keep SingleThreadedExecutor',
+        ),
+        rate_row('composed', 'graph lockstep, sim+ik+fuzzy in 1 process, single'),
+        rate_row('composed_events', 'graph lockstep, sim+ik+fuzzy in 1 process, events'),
+        BenchResult(
+            'batch run_case (in process, no ROS)',
+            b_rate,
+            RATE_UNIT,
+            peer='graph 1 proc/node single',
+            peer_value=base_value,
+            goal=GOAL_BATCH,
+            note=(
+                f'{b_note}, world building included; stepping alone {b_step:.1f}x; '
+                f'CPU {b_cpu:.1f} s'
+                if b_ok
+                else b_note
+            ),
+        ),
+    ]
+    # CPU per node over the lockstep window, beside the same node with the EventsExecutor.
+    events = runs['events_ctl']
+    for node, cpu in sorted(base.cpu.items()):
+        peer = events.cpu.get(node) if events.ok else None
+        rows.append(
+            BenchResult(
+                f'graph CPU {node} (single)',
+                cpu,
+                f's CPU per {DURATION:g} s sim',
+                peer='same node, events_ctl run' if peer is not None else '',
+                peer_value=peer,
+                note=f'whole life incl. start-up {base.cpu_total.get(node, float("nan")):.1f} s',
+            )
+        )
+    composed = runs['composed']
+    if composed.ok and 'composed' in composed.cpu:
+        parts = [base.cpu.get(n) for n in ('sim_node', 'ik_node', 'fuzzy_pi_node')]
+        rows.append(
+            BenchResult(
+                'graph CPU composed process (single)',
+                composed.cpu['composed'],
+                f's CPU per {DURATION:g} s sim',
+                peer='sim+ik+fuzzy, separate' if None not in parts else '',
+                peer_value=sum(parts) if None not in parts else None,
+                note='ratio > 1: composing saves CPU',
+            )
+        )
+    return rows
+
+
+if __name__ == '__main__':
+    for row in run():
+        print(row)

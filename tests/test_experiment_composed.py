@@ -1,0 +1,153 @@
+"""The graph composed in one process, and the graph on rclpy's EventsExecutor, against the batch.
+
+Each run is 1.0 s of sim time of the ``mass_fuzzy_pi`` case (5 kg tool, Fuzzy-PI) in lockstep:
+251 control steps (states 0..250, each answered once). A test-side rclpy node takes
+``/fuzzy_pi/state`` and also subscribes ``/joint_states`` and ``/torso/angular_momentum``, so that
+with ``lockstep_min_subscribers:=2`` the sim publishes step 0 only once it is there.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from fuzzypi_experiments.batch import Case, run_case
+from fuzzypi_msgs.msg import FuzzyPIState
+from geometry_msgs.msg import Vector3Stamped
+from graph import NodeProcess, wait_until
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+pytestmark = pytest.mark.graph
+CASE = Case('mass', 5.0, 'fuzzy_pi')
+DURATION = 1.0
+STEPS = round(DURATION / 0.004)
+QOS = QoSProfile(
+    depth=1000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE
+)
+SIM_ARGS = [
+    '-p',
+    f'sim_node:payload_mass:={CASE.payload_mass}',
+    '-p',
+    f'sim_node:stop_after:={DURATION}',
+    '-p',
+    'sim_node:lockstep_min_subscribers:=2',
+]
+CTL_ARGS = ['-p', f'fuzzy_pi_node:mode:={CASE.controller}']
+
+
+def _params(*files: str) -> list[str]:
+    args = ['--ros-args']
+    for f in ('robot', *files):
+        args += ['--params-file', f'config/{f}.yaml']
+    return args
+
+
+class StateListener:
+    """A test-side node, spun in a thread on a context of its own, keeping /fuzzy_pi/state."""
+
+    def __init__(self) -> None:
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('composed_test_listener', context=self.context)
+        self.states: list[FuzzyPIState] = []
+        self.node.create_subscription(FuzzyPIState, '/fuzzy_pi/state', self.states.append, QOS)
+        # Counted by the sim's lockstep start condition (2 subscribers on each).
+        self.node.create_subscription(JointState, '/joint_states', lambda _m: None, QOS)
+        self.node.create_subscription(
+            Vector3Stamped, '/torso/angular_momentum', lambda _m: None, QOS
+        )
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._stop = False
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        self._stop = True
+        self._thread.join(timeout=5)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+    def measured(self) -> np.ndarray:
+        states = sorted(self.states, key=lambda m: (m.header.stamp.sec, m.header.stamp.nanosec))
+        return np.array([[a.measured for a in m.axes] for m in states], dtype=float)
+
+
+def _run(processes: list[tuple[str, str, list[str], dict]], sim: int) -> tuple[np.ndarray, str]:
+    """Start the node processes (package, executable, args, env), wait for process ``sim`` to
+    exit, return the measured positions of every /fuzzy_pi/state and the sim's output."""
+    listener = StateListener()
+    started: list[NodeProcess] = []
+    try:
+        for pkg, exe, args, env in processes:
+            started.append(NodeProcess(pkg, exe, args, env=env))
+        driver = started[sim]
+        wait_until(lambda: not driver.alive(), 120, f'{driver.name} to finish {DURATION} s')
+        assert driver.proc.returncode == 0, driver.output()[-3000:]
+        # The last state crosses DDS to us after the sim logged "finished".
+        wait_until(lambda: len(listener.states) >= STEPS + 1, 10, 'the last /fuzzy_pi/state')
+        time.sleep(0.3)  # anything beyond STEPS + 1 would be a duplicate: let it show
+        return listener.measured(), driver.output()
+    finally:
+        for p in reversed(started):
+            p.stop()
+        listener.close()
+
+
+@pytest.fixture(scope='module')
+def batch_measured() -> np.ndarray:
+    series = run_case(CASE, DURATION)
+    assert len(series.t) == STEPS + 1
+    return series.measured
+
+
+def test_composed_graph_gives_the_batch_errors(batch_measured):
+    args = _params('sim', 'ik', 'fuzzy_pi') + SIM_ARGS + CTL_ARGS
+    measured, log = _run(
+        [('fuzzypi_experiments', 'graph_composed', args, {'FUZZYPI_EXECUTOR': 'single'})], 0
+    )
+    assert f'ok={STEPS}' in log and 'unexpected=0' in log
+    assert measured.shape == (STEPS + 1, 3)
+    assert np.array_equal(measured, batch_measured)
+
+
+def _separate(sim: str, control: str) -> list[tuple[str, str, list[str], dict]]:
+    return [
+        ('fuzzypi_control', 'ik_node', _params('ik'), {'FUZZYPI_EXECUTOR': control}),
+        (
+            'fuzzypi_control',
+            'fuzzy_pi_node',
+            _params('fuzzy_pi') + CTL_ARGS,
+            {'FUZZYPI_EXECUTOR': control},
+        ),
+        ('fuzzypi_sim', 'sim_node', _params('sim') + SIM_ARGS, {'FUZZYPI_EXECUTOR': sim}),
+    ]
+
+
+def test_events_executor_in_ik_and_controller_gives_the_batch_errors(batch_measured):
+    measured, log = _run(_separate(sim='single', control='events'), 2)
+    assert f'ok={STEPS}' in log and 'unexpected=0' in log
+    assert np.array_equal(measured, batch_measured)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason=(
+        "rclpy 7.1's EventsExecutor cannot call a subscription callback that takes the message "
+        "info (sim_node's /arm_controller/commands callback does): SystemError: null argument "
+        'to internal routine at step 0'
+    ),
+)
+def test_events_executor_in_every_node_completes_a_run(batch_measured):
+    measured, _ = _run(_separate(sim='events', control='events'), 2)
+    assert np.array_equal(measured, batch_measured)
