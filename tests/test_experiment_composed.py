@@ -151,3 +151,14 @@ def test_events_executor_in_ik_and_controller_gives_the_batch_errors(batch_measu
 def test_events_executor_in_every_node_completes_a_run(batch_measured):
     measured, _ = _run(_separate(sim='events', control='events'), 2)
     assert np.array_equal(measured, batch_measured)
+
+
+@pytest.mark.parametrize(
+    ('package', 'executable', 'code'),
+    [('fuzzypi_control', 'ik_node', 2), ('fuzzypi_experiments', 'graph_composed', 2)],
+)
+def test_an_unknown_executor_is_refused_by_name(package, executable, code):
+    with NodeProcess(package, executable, env={'FUZZYPI_EXECUTOR': 'multi'}) as node:
+        wait_until(lambda: not node.alive(), 60, f'{executable} to refuse the executor')
+        assert node.proc.returncode == code
+        assert "FUZZYPI_EXECUTOR must be one of single, events, got 'multi'" in node.output()
