@@ -6,6 +6,7 @@ Variants, each one real run measured in the same ``make bench`` (no number is ca
 1. the graph as scripts/run_experiment.sh runs it: every node its own process started with
    scripts/run_node.sh and the same params files, rclpy's ``SingleThreadedExecutor`` (the
    default), the recorder (bag_record, to a temporary bag) included, as ``make demo`` has it;
+   and the same without the recorder (what recording costs the loop);
 2. the same graph with rclpy's experimental ``EventsExecutor`` (``FUZZYPI_EXECUTOR=events``) in
    every node process, and, because of what (2) runs into, in the processes whose callbacks it can
    call (ik_node, fuzzy_pi_node);
@@ -73,10 +74,9 @@ SIM_OVERRIDES = [
     f'sim_node:payload_mass:={PAYLOAD}',
     '-p',
     f'sim_node:stop_after:={DURATION}',
-    # run_experiment.sh's start condition: the recorder sees step 0 too.
-    '-p',
-    'sim_node:lockstep_min_subscribers:=2',
 ]
+# run_experiment.sh's start condition with a recorder: it sees step 0 too.
+WITH_RECORDER = ['-p', 'sim_node:lockstep_min_subscribers:=2']
 CONTROLLER_OVERRIDE = ['-p', f'fuzzy_pi_node:mode:={CONTROLLER}']
 
 
@@ -312,10 +312,12 @@ def _recorder(executor: str) -> tuple[str, str, str, list[str], str]:
     )
 
 
-def separate_graph(sim: str, ik: str, ctl: str, rec: str) -> list:
-    """run_experiment.sh's graph; each element's last field is its FUZZYPI_EXECUTOR."""
+def separate_graph(sim: str, ik: str, ctl: str, rec: str | None) -> list:
+    """run_experiment.sh's graph; each element's last field is its FUZZYPI_EXECUTOR.
+    ``rec=None``: no recorder (the sim then starts on one subscriber per state topic)."""
+    sim_args = _params('sim') + SIM_OVERRIDES + (WITH_RECORDER if rec is not None else [])
     return [
-        _recorder(rec),
+        *([_recorder(rec)] if rec is not None else []),
         ('ik_node', 'fuzzypi_control', 'ik_node', _params('ik'), ik),
         (
             'fuzzy_pi_node',
@@ -324,12 +326,12 @@ def separate_graph(sim: str, ik: str, ctl: str, rec: str) -> list:
             _params('fuzzy_pi') + CONTROLLER_OVERRIDE,
             ctl,
         ),
-        ('sim_node', 'fuzzypi_sim', 'sim_node', _params('sim') + SIM_OVERRIDES, sim),
+        ('sim_node', 'fuzzypi_sim', 'sim_node', sim_args, sim),
     ]
 
 
 def composed_graph(executor: str) -> list:
-    args = _params('sim', 'ik', 'fuzzy_pi') + SIM_OVERRIDES + CONTROLLER_OVERRIDE
+    args = _params('sim', 'ik', 'fuzzy_pi') + SIM_OVERRIDES + WITH_RECORDER + CONTROLLER_OVERRIDE
     return [
         _recorder('single'),
         ('composed', 'fuzzypi_experiments', 'graph_composed', args, executor),
@@ -361,6 +363,7 @@ def run() -> list[BenchResult]:
     runs: dict[str, GraphRun] = {}
     variants = [
         ('single', 'SingleThreadedExecutor', separate_graph(*['single'] * 4)),
+        ('no_recorder', 'single, no recorder', separate_graph(*['single'] * 3, None)),
         ('events_all', 'EventsExecutor in every node', separate_graph(*['events'] * 4)),
         (
             'events_ctl',
@@ -423,6 +426,11 @@ def run() -> list[BenchResult]:
             'graph lockstep, 1 process/node, SingleThreadedExecutor',
             f'; recorder included (bag_record, as make demo); case mass_{CONTROLLER}',
         ),
+        rate_row(
+            'no_recorder',
+            'graph lockstep, 1 process/node, single, no recorder',
+            '; sim_node, ik_node, fuzzy_pi_node only: what the recorder costs',
+        ),
         rate_row('events_all', 'graph lockstep, 1 process/node, EventsExecutor everywhere'),
         rate_row(
             'events_ctl',
@@ -457,7 +465,19 @@ def run() -> list[BenchResult]:
                 f's CPU per {DURATION:g} s sim',
                 peer='same node, events_ctl run' if peer is not None else '',
                 peer_value=peer,
-                note=f'whole life incl. start-up {base.cpu_total.get(node, float("nan")):.1f} s',
+                note=(
+                    f'whole life incl. start-up {base.cpu_total.get(node, float("nan")):.1f} s'
+                    + (
+                        '; ratio < 1: less CPU in the events_ctl run'
+                        + (
+                            ' (this node on the EventsExecutor there)'
+                            if node in ('ik_node', 'fuzzy_pi_node')
+                            else ' (this node on SingleThreadedExecutor there too)'
+                        )
+                        if peer is not None
+                        else ''
+                    )
+                ),
             )
         )
     composed = runs['composed']
