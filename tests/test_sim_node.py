@@ -212,11 +212,13 @@ def test_a_late_answer_and_its_repeat_do_not_shift_the_lockstep_pipeline():
     def policy(step: int):
         if step == 3 and not late:
             late.append(step)
-            time.sleep(0.5)  # answer after the sim already published step 3 again
+            # Answer after the sim published step 3 again (at 0.5-0.6 s), well before it would a
+            # second time (1.0-1.1 s): margins that a loaded machine does not eat.
+            time.sleep(0.75)
         return sine_commands(step)
 
     late: list[int] = []
-    peer, log = run_lockstep(policy, stop_after=0.08, lockstep_resend_timeout=0.3)
+    peer, log = run_lockstep(policy, stop_after=0.08, lockstep_resend_timeout=0.5)
     assert 'publishing it again' in log and 'unexpected=1' in log
     steps = peer.steps()
     assert steps[:5] == [0, 1, 2, 3, 3] and steps[5:] == list(range(4, 21))
