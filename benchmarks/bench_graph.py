@@ -8,8 +8,9 @@ Variants, each one real run measured in the same ``make bench`` (no number is ca
    default), the recorder (bag_record, to a temporary bag) included, as ``make demo`` has it;
    and the same without the recorder (what recording costs the loop);
 2. the same graph with rclpy's experimental ``EventsExecutor`` (``FUZZYPI_EXECUTOR=events``) in
-   every node process, and, because of what (2) runs into, in the processes whose callbacks it can
-   call (ik_node, fuzzy_pi_node);
+   ik_node and fuzzy_pi_node, the processes whose callbacks it can call: in rclpy 7.1 it fails
+   with ``SystemError: null argument to internal routine`` on a callback that takes the message
+   info, as sim_node's command callback and bag_record's /clock callback do;
 3. sim_node, ik_node and fuzzy_pi_node composed in one process (``graph_composed``) on one
    executor (single-threaded; events too), the recorder its own process as in (1);
 4. the in-process batch runner (``fuzzypi_experiments.batch.run_case``, no ROS in between).
@@ -365,7 +366,6 @@ def run() -> list[BenchResult]:
     variants = [
         ('single', 'SingleThreadedExecutor', separate_graph(*['single'] * 4)),
         ('no_recorder', 'single, no recorder', separate_graph(*['single'] * 3, None)),
-        ('events_all', 'EventsExecutor in every node', separate_graph(*['events'] * 4)),
         (
             'events_ctl',
             'EventsExecutor in ik_node + fuzzy_pi_node',
@@ -432,7 +432,6 @@ def run() -> list[BenchResult]:
             'graph lockstep, 1 process/node, single, no recorder',
             '; sim_node, ik_node, fuzzy_pi_node only: what the recorder costs',
         ),
-        rate_row('events_all', 'graph lockstep, 1 process/node, EventsExecutor everywhere'),
         rate_row(
             'events_ctl',
             'graph lockstep, EventsExecutor in ik+fuzzy only',

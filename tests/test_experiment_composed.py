@@ -139,20 +139,6 @@ def test_events_executor_in_ik_and_controller_gives_the_batch_errors(batch_measu
     assert np.array_equal(measured, batch_measured)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason=(
-        "rclpy 7.1's EventsExecutor cannot call a subscription callback that takes the message "
-        "info (sim_node's /arm_controller/commands callback does): SystemError: null argument "
-        'to internal routine at step 0'
-    ),
-)
-def test_events_executor_in_every_node_completes_a_run(batch_measured):
-    measured, _ = _run(_separate(sim='events', control='events'), 2)
-    assert np.array_equal(measured, batch_measured)
-
-
 @pytest.mark.parametrize(
     ('package', 'executable', 'code'),
     [('fuzzypi_control', 'ik_node', 2), ('fuzzypi_experiments', 'graph_composed', 2)],

@@ -250,9 +250,6 @@ def run(executor: SingleThreadedExecutor, node: Recorder, stop: list[bool]) -> N
 
 
 def main(args: list[str] | None = None) -> int:
-    # Executor: FUZZYPI_EXECUTOR (fuzzypi_bag.executor; default single-threaded).
-    from fuzzypi_bag.executor import ExecutorChoiceError, make_executor
-
     stop: list[bool] = []
 
     def on_signal(signum: int, _frame: object) -> None:
@@ -265,12 +262,14 @@ def main(args: list[str] | None = None) -> int:
     node = None
     code = 0
     try:
-        executor = make_executor()
         node = Recorder()
+        # Single-threaded: rclpy 7.1's EventsExecutor cannot call _on_clock, which takes the
+        # message info (measured by benchmarks/bench_graph.py).
+        executor = SingleThreadedExecutor()
         executor.add_node(node)
         run(executor, node, stop)
         node.finish()
-    except (BagError, ExecutorChoiceError) as exc:
+    except BagError as exc:
         print(f'bag_record: error: {exc}', file=sys.stderr)
         code = 2
     finally:

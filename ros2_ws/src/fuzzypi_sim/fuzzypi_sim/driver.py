@@ -34,7 +34,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -403,20 +403,19 @@ class DriverNode(Node):
 def run(name: str, make_plant: Callable[[Node], Plant], args: list[str] | None = None) -> int:
     """Start one driver node and spin it until Ctrl-C, or until it finished (exit code).
 
-    The executor is ``FUZZYPI_EXECUTOR``'s choice (fuzzypi_sim.executor; default single-threaded).
+    Single-threaded executor: rclpy 7.1's EventsExecutor cannot call ``_on_command``, which takes
+    the message info (measured by benchmarks/bench_graph.py).
     """
-    from fuzzypi_sim.executor import ExecutorChoiceError, make_executor
-
     rclpy.init(args=args)
     node = None
     try:
         try:
-            executor = make_executor()
             node = DriverNode(name, make_plant)
-        except (SimError, ParameterException, ExecutorChoiceError, ValueError, TypeError) as err:
+        except (SimError, ParameterException, ValueError, TypeError) as err:
             # A bad parameter (value, type, URDF): say which, exit non-zero, no traceback.
             rclpy.logging.get_logger(name).fatal(f'cannot start: {err}')
             return 2
+        executor = SingleThreadedExecutor()
         executor.add_node(node)
         while rclpy.ok() and node.exit_code is None:
             executor.spin_once(timeout_sec=0.1)
