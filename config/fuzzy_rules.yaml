@@ -32,6 +32,8 @@ inputs:
     #   momentum_change H_y(t) - H_y(t-1) [N*m*s per control step]: eq. (15). Default.
     #   momentum_rate   (H_y(t) - H_y(t-1)) / dt [N*m]: the same, independent of the period.
     #   momentum        H_y(t) [N*m*s].
+    #   none            held at 0 (ZO): an ablation, the gains scheduled by the error alone
+    #                   (`batch_run --momentum-input none`).
     signal: momentum_change
     # First-order low-pass on s_dot [s], 0 = none (the paper). In the in-process PyBullet loop
     # the raw per-step change and the gains it schedules lock into a 2-step limit cycle (Kp_z

@@ -158,6 +158,22 @@ def test_unfiltered_s_dot_is_the_per_step_momentum_change(tmp_path):
         assert outs[k].axes[0].momentum_change == pytest.approx(dh, rel=1e-12)
 
 
+def test_momentum_input_none_schedules_on_the_error_alone(tmp_path):
+    rules = yaml.safe_load((ROOT / 'config' / 'fuzzy_rules.yaml').read_text())
+    rules['inputs']['s_dot']['signal'] = 'none'
+    path = tmp_path / 'none.yaml'
+    path.write_text(yaml.safe_dump(rules))
+    wobble = lambda k: (0.0, 0.01 * math.sin(0.05 * k), 0.0)  # noqa: E731
+    ablated = closed_loop(controller(rules_path=str(path)), steps=600, momentum=wobble)
+    calm = closed_loop(controller(), steps=600)  # momentum input 0 all along
+    assert all(o.axes[0].momentum_change == 0.0 for o in ablated)
+    assert all(np.array_equal(p.velocity, q.velocity) for p, q in zip(ablated, calm, strict=True))
+    pitched = closed_loop(controller(), steps=600, momentum=wobble)
+    assert any(
+        not np.array_equal(p.velocity, q.velocity) for p, q in zip(ablated, pitched, strict=True)
+    )
+
+
 def test_scheduled_gains_stay_in_range_and_match_the_engine():
     sched = scheduler_from_dict(yaml.safe_load((ROOT / 'config' / 'fuzzy_rules.yaml').read_text()))
     wobble = lambda k: (0.0, 0.004 * math.sin(0.03 * k), 0.0)  # noqa: E731

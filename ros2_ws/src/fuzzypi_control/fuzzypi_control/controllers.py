@@ -38,7 +38,8 @@ second; ``none``. ``integral_limit`` (> 0) additionally bounds |I_i| [m*s].
 Fuzzy inputs (see ``config/fuzzy_rules.yaml``): s per axis is the position error (``error``),
 its change per step (``error_change``) or eq. (14) literally (``position_change``); s-dot is the
 change per step of the torso angular momentum about world Y, eq. (15) (``momentum_change``),
-that change divided by dt (``momentum_rate``) or the momentum itself (``momentum``), optionally
+that change divided by dt (``momentum_rate``) or the momentum itself (``momentum``), or nothing
+(``none``: held at 0, an ablation that shows what the momentum input adds), optionally
 through a first-order low-pass ``y += dt / (tau + dt) * (s_dot - y)`` (``filter_time_constant``
 tau > 0). Unfiltered, the per-step momentum change closes a loop gain -> command -> momentum ->
 gain that can ring at half the control rate on the simulated humanoid; the filter breaks it.
@@ -92,6 +93,7 @@ class MomentumSignal(str, Enum):
     MOMENTUM_CHANGE = 'momentum_change'
     MOMENTUM_RATE = 'momentum_rate'
     MOMENTUM = 'momentum'
+    NONE = 'none'  # held at 0 (ZO): an ablation, what the error alone schedules
 
 
 class Status(IntEnum):
@@ -254,8 +256,10 @@ class EndEffectorController:
             s_dot = dh
         elif cfg.momentum_signal is MomentumSignal.MOMENTUM_RATE:
             s_dot = dh / dt if dt > 0.0 else 0.0
-        else:
+        elif cfg.momentum_signal is MomentumSignal.MOMENTUM:
             s_dot = h_y
+        else:
+            s_dot = 0.0
         tau_f = cfg.momentum_filter_tau
         if tau_f > 0.0 and not first:
             s_dot = base.s_dot + dt / (tau_f + dt) * (s_dot - base.s_dot)

@@ -18,6 +18,7 @@ parameters come from the same YAML files through ``params.node_parameters``. The
 graph's does: the sim stops after ``duration`` and the controller answers that last state too.
 
     batch_run [--only no_mass_pi] [--duration 10] [--out results/batch.json]
+              [--momentum-input none]   # an ablation: the fuzzy s-dot input held at ZO
 """
 
 from __future__ import annotations
@@ -73,12 +74,23 @@ def experiment_cases(experiment_file: str = 'config/experiment.yaml') -> tuple[l
 
 
 def run_case(
-    case: Case, duration: float, progress: Callable[[float], None] | None = None
+    case: Case,
+    duration: float,
+    progress: Callable[[float], None] | None = None,
+    *,
+    controller_overrides: dict | None = None,
 ) -> RunSeries:
-    """Run one case for ``duration`` sim seconds; one row per control step, as the bag has."""
+    """Run one case for ``duration`` sim seconds; one row per control step, as the bag has.
+
+    ``controller_overrides`` replace fuzzy_pi_node parameters (e.g. another ``rules_path``).
+    """
     sim = node_parameters('sim_node', NODE_FILES['sim_node'], {'payload_mass': case.payload_mass})
     ik = node_parameters('ik_node', NODE_FILES['ik_node'])
-    ctl = node_parameters('fuzzy_pi_node', NODE_FILES['fuzzy_pi_node'], {'mode': case.controller})
+    ctl = node_parameters(
+        'fuzzy_pi_node',
+        NODE_FILES['fuzzy_pi_node'],
+        {'mode': case.controller, **(controller_overrides or {})},
+    )
 
     kinematics = ArmKinematics.from_urdf(
         resolve_path(ik['urdf_path']), ik['base_link'], ik['ee_link'], list(ik['arm_joints'])
@@ -163,7 +175,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--duration', type=float, help='sim seconds (default: experiment.yaml)')
     parser.add_argument('--experiment', default='config/experiment.yaml')
     parser.add_argument('--out', default='results/batch.json', help='deviation table (JSON)')
+    parser.add_argument(
+        '--momentum-input',
+        help='override the fuzzy s-dot signal of config/fuzzy_rules.yaml (e.g. none: held at ZO)',
+    )
     args = parser.parse_args(argv)
+    overrides: dict = {}
+    if args.momentum_input:
+        ctl = node_parameters('fuzzy_pi_node', NODE_FILES['fuzzy_pi_node'])
+        rules = yaml.safe_load(resolve_path(ctl['rules_path']).read_text())
+        rules['inputs']['s_dot']['signal'] = args.momentum_input
+        out_dir = resolve_path(args.out).parent
+        out_dir.mkdir(parents=True, exist_ok=True)
+        rules_file = out_dir / f'fuzzy_rules_momentum_{args.momentum_input}.yaml'
+        rules_file.write_text(yaml.safe_dump(rules, sort_keys=False))
+        overrides['rules_path'] = str(rules_file)
     cases, experiment = experiment_cases(args.experiment)
     if args.only:
         unknown = set(args.only) - {c.name for c in cases}
@@ -178,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
         def show(t: float, name: str = case.name) -> None:
             print(f'\r[{name}] sim time {t:5.2f} / {duration} s', end='', flush=True)
 
-        series = run_case(case, duration, show)
+        series = run_case(case, duration, show, controller_overrides=overrides)
         wall = time.monotonic() - start
         dev = mean_abs_deviation(series, float(experiment['metric_start']))
         table.setdefault(case.condition, {})[case.controller] = dev
