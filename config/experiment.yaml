@@ -10,7 +10,14 @@ conditions:
   no_mass: 0.0
   mass: 5.0
 
-controllers: [pi, fuzzy_pi]   # fuzzy_pi_node `mode`
+# Controller name -> fuzzy_pi_node parameters of that run. pi and fuzzy_pi are the paper's;
+# fuzzy_pi_error_only goes past it: the Fuzzy-PI with its torso-momentum input held at ZO, so the
+# gains follow the end-effector error alone. Its difference to fuzzy_pi is what listening to the
+# body's balance adds.
+controllers:
+  pi: {mode: pi}
+  fuzzy_pi: {mode: fuzzy_pi}
+  fuzzy_pi_error_only: {mode: fuzzy_pi, momentum_input: none}
 
 # Table 2 of the paper [m], shown beside ours in results/.
 paper_table2:

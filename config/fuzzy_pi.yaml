@@ -28,5 +28,8 @@ fuzzy_pi_node:
     speed_limit: 0.5
     # Add the desired velocity to the command. false = the paper's controller.
     feedforward: false
+    # The s-dot input's signal when not '' (then config/fuzzy_rules.yaml's inputs.s_dot.signal).
+    # `none` holds it at ZO: the ablation run of config/experiment.yaml (error-only scheduling).
+    momentum_input: ''
     # Inputs of different stamps waiting for their partner; older ones are dropped and counted.
     max_pending: 20

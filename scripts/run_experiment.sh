@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The paper's experiment end to end (`make demo`): for each condition (no payload, 5 kg tool) and
-# each controller (pi, fuzzy_pi), start every node as its own process with scripts/run_node.sh
+# each controller (pi, fuzzy_pi, and the fuzzy_pi_error_only ablation), start every node as its own process with scripts/run_node.sh
 # (`ros2 run` where the ros2 CLI exists), record the run to bags/<condition>_<controller>/, stop
 # everything cleanly when the reach ends, then analyse the bags into results/.
 #
@@ -45,11 +45,17 @@ v = d[sys.argv[1]]
 print("\n".join(f"{k}={x}" for k, x in v.items()) if isinstance(v, dict)
       else "\n".join(map(str, v)) if isinstance(v, list) else v)' "$1" "$EXPERIMENT"
 }
+controller_args() {  # controller_args <name>: its fuzzy_pi_node overrides as -p arguments
+  python -c 'import sys, yaml
+d = yaml.safe_load(open(sys.argv[2]))["controllers"][sys.argv[1]]
+for k, v in d.items():
+    print("-p"); print(f"fuzzy_pi_node:{k}:={v}")' "$1" "$EXPERIMENT"
+}
 cd "$ROOT"
 [ -f "$EXPERIMENT" ] || { echo "run_experiment: no experiment file $EXPERIMENT" >&2; exit 2; }
 [ -n "$DURATION" ] || DURATION="$(experiment duration)"
 mapfile -t CONDITIONS < <(experiment conditions)
-mapfile -t CONTROLLERS < <(experiment controllers)
+mapfile -t CONTROLLERS < <(experiment controllers | cut -d= -f1)
 mapfile -t TOPICS < <(experiment record_topics)
 STALL_TIMEOUT="${FUZZYPI_STALL_TIMEOUT:-60}"  # wall s without sim progress = a stuck graph
 
@@ -102,8 +108,9 @@ run_one() {  # run_one <condition> <payload kg> <controller>; returns non-zero o
     -p bag_record:output:="$bag" -p bag_record:topics:="$topics"
   start_node ik fuzzypi_control ik_node --ros-args \
     --params-file config/robot.yaml --params-file config/ik.yaml
+  local overrides; mapfile -t overrides < <(controller_args "$controller")
   start_node controller fuzzypi_control fuzzy_pi_node --ros-args \
-    --params-file config/robot.yaml --params-file config/fuzzy_pi.yaml -p fuzzy_pi_node:mode:="$controller"
+    --params-file config/robot.yaml --params-file config/fuzzy_pi.yaml "${overrides[@]}"
   start_node sim fuzzypi_sim sim_node --ros-args \
     --params-file config/robot.yaml --params-file config/sim.yaml \
     -p sim_node:payload_mass:="$payload" -p sim_node:stop_after:="$DURATION" \

@@ -14,7 +14,7 @@ import pytest
 import yaml
 from fuzzypi_bag.reader import BagReader
 from fuzzypi_experiments.analysis import load_run
-from fuzzypi_experiments.batch import Case, run_case
+from fuzzypi_experiments.batch import experiment_cases, run_case
 from graph import ROOT, wait_until
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
@@ -50,7 +50,9 @@ def short_experiment(tmp_path_factory) -> Path:
 
 
 def test_every_run_is_recorded_with_no_message_lost(short_experiment):
-    for run in ('no_mass_pi', 'no_mass_fuzzy_pi', 'mass_pi', 'mass_fuzzy_pi'):
+    runs = [c.name for c in experiment_cases()[0]]
+    assert len(runs) == 6  # 2 conditions x (pi, fuzzy_pi, the error-only ablation)
+    for run in runs:
         bag = short_experiment / 'bags' / run
         assert (bag / 'metadata.yaml').is_file()
         with BagReader(bag) as reader:
@@ -79,7 +81,7 @@ def test_analysis_writes_table_report_and_figures(short_experiment):
     results = short_experiment / 'results'
     table = json.loads((results / 'table2.json').read_text())
     for condition in ('no_mass', 'mass'):
-        for controller in ('pi', 'fuzzy_pi'):
+        for controller in ('pi', 'fuzzy_pi', 'fuzzy_pi_error_only'):
             dev = table['ours'][condition][controller]
             assert set(dev) == {'x', 'y', 'z'}
             assert all(0 <= v < 0.5 for v in dev.values())
@@ -98,10 +100,14 @@ def test_analysis_writes_table_report_and_figures(short_experiment):
         assert png.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and png.stat().st_size > 10_000
     report = (results / 'report.md').read_text()
     assert '| X (m) |' in report and 'Fuzzy-PI' in report
+    assert 'momentum input held at ZO' in report
+    # the ablation is a different controller: holding the momentum input changes the run
+    assert table['ours']['mass']['fuzzy_pi'] != table['ours']['mass']['fuzzy_pi_error_only']
 
 
 def test_graph_and_batch_runs_are_identical(short_experiment):
-    for case in (Case('mass', 5.0, 'fuzzy_pi'), Case('no_mass', 0.0, 'pi')):
+    cases = {c.name: c for c in experiment_cases()[0]}
+    for case in (cases['mass_fuzzy_pi'], cases['no_mass_pi'], cases['mass_fuzzy_pi_error_only']):
         graph = load_run(short_experiment / 'bags' / case.name)
         batch = run_case(case, DURATION)
         assert len(graph.t) == len(batch.t) == STEPS + 1

@@ -436,7 +436,8 @@ def config_from_parameters(params: Mapping[str, Any]) -> ControllerConfig:
 
     Required: ``mode``, ``kp``, ``ki``, ``rules_path``, ``trajectory_path``. Optional (defaults
     of ``ControllerConfig``): ``anti_windup``, ``back_calculation_gain``, ``integral_limit``,
-    ``speed_limit``, ``feedforward``.
+    ``speed_limit``, ``feedforward``, ``momentum_input`` (overrides ``inputs.s_dot.signal`` of
+    the rules file when not empty).
     """
     rules = _load_yaml(params, 'rules_path')
     try:
@@ -447,10 +448,13 @@ def config_from_parameters(params: Mapping[str, Any]) -> ControllerConfig:
     error_signal = _choice(
         ErrorSignal, inputs.get('s', {}).get('signal', 'error'), 'rules_path: inputs.s.signal'
     )
+    # `momentum_input` (a node parameter, '' = the rules file's choice) exists for ablations:
+    # `none` holds the momentum input at ZO with everything else unchanged.
+    momentum_override = params.get('momentum_input', '') or ''
     momentum_signal = _choice(
         MomentumSignal,
-        inputs.get('s_dot', {}).get('signal', 'momentum_change'),
-        'rules_path: inputs.s_dot.signal',
+        momentum_override or inputs.get('s_dot', {}).get('signal', 'momentum_change'),
+        'momentum_input' if momentum_override else 'rules_path: inputs.s_dot.signal',
     )
     try:
         trajectory = trajectory_from_dict(_load_yaml(params, 'trajectory_path'))

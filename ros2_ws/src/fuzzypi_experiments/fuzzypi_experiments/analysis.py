@@ -24,6 +24,7 @@ import yaml
 from fuzzypi_experiments.params import resolve_path
 
 AXES = ('x', 'y', 'z')
+ABLATION = 'fuzzy_pi_error_only'  # the Fuzzy-PI with its momentum input held at ZO
 
 
 class AnalysisError(RuntimeError):
@@ -128,6 +129,16 @@ def _plot_positions(
             ax.plot(pi.t, pi.desired[:, k], 'k--', lw=1.5, label='desired')
             ax.plot(pi.t, pi.measured[:, k], color='tab:blue', lw=1.2, label='PI')
             ax.plot(fz.t, fz.measured[:, k], color='tab:red', lw=1.2, label='Fuzzy-PI')
+            ablation = runs.get(f'{condition}_{ABLATION}')
+            if ablation is not None:
+                ax.plot(
+                    ablation.t,
+                    ablation.measured[:, k],
+                    color='tab:green',
+                    lw=1.0,
+                    ls='-.',
+                    label='Fuzzy-PI, error only (ablation)',
+                )
             ax.axvline(metric_start, color='0.6', lw=0.8, ls=':')
             ax.set_title(f'{axis.upper()} position, {condition.replace("_", " ")}')
             ax.set_xlabel('time [s]')
@@ -338,6 +349,18 @@ def discussion(
                 "torso is stiffer than the paper's robot appears to be, which is one reason our "
                 'deviations are smaller and the payload changes them little.'
             )
+    for c in conditions:
+        if ABLATION not in ours[c]:
+            continue
+        pi, fz, ab = (ours[c][k]['z'] for k in ('pi', 'fuzzy_pi', ABLATION))
+        gain = pi - fz
+        share = (ab - fz) / gain * 100.0 if gain > 0 else math.nan
+        lines.append(
+            f'- Beyond the paper, {c}: with the momentum input held at ZO ({ABLATION}, gains '
+            f'scheduled on the error alone) the Z deviation is {ab:.5f} m, against {fz:.5f} m '
+            f'with it and {pi:.5f} m for the PI: the torso-momentum input accounts for '
+            f"{share:.0f} % of the Fuzzy-PI's Z improvement, the error scheduling for the rest."
+        )
     pi_nm, pi_m = ours[conditions[0]]['pi'], ours[conditions[-1]]['pi']
     lines.append(
         '- The paper reports smaller PI deviations in X and Y with the tool than without; ours '

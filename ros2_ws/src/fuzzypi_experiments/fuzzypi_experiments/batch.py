@@ -56,6 +56,7 @@ class Case:
     condition: str
     payload_mass: float
     controller: str
+    controller_parameters: tuple[tuple[str, object], ...] = ()  # fuzzy_pi_node overrides
 
     @property
     def name(self) -> str:
@@ -66,9 +67,9 @@ def experiment_cases(experiment_file: str = 'config/experiment.yaml') -> tuple[l
     """The cases of config/experiment.yaml, in the order run_experiment.sh runs them."""
     experiment = yaml.safe_load(resolve_path(experiment_file).read_text())
     cases = [
-        Case(condition, float(mass), controller)
+        Case(condition, float(mass), controller, tuple(overrides.items()))
         for condition, mass in experiment['conditions'].items()
-        for controller in experiment['controllers']
+        for controller, overrides in experiment['controllers'].items()
     ]
     return cases, experiment
 
@@ -89,7 +90,11 @@ def run_case(
     ctl = node_parameters(
         'fuzzy_pi_node',
         NODE_FILES['fuzzy_pi_node'],
-        {'mode': case.controller, **(controller_overrides or {})},
+        {
+            'mode': case.controller,
+            **dict(case.controller_parameters),
+            **(controller_overrides or {}),
+        },
     )
 
     kinematics = ArmKinematics.from_urdf(
