@@ -21,9 +21,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from benchmarks.common import BenchResult
+from benchmarks.common import ROOT, BenchResult
 
-ROOT = Path(__file__).resolve().parents[1]
 RUN_NODE = str(ROOT / 'scripts' / 'run_node.sh')
 LADDER = (1000, 2000, 4000, 6000, 8000, 12000, 0)  # msg/s asked of the publisher; 0 = flat out
 COUNT = 3000

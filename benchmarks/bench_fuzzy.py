@@ -16,13 +16,11 @@ import json
 import random
 import subprocess
 import sys
-from pathlib import Path
 
 import yaml
 
-from benchmarks.common import BenchResult, median_us
+from benchmarks.common import ROOT, BenchResult, median_us
 
-ROOT = Path(__file__).resolve().parents[1]
 RULES = ROOT / 'config' / 'fuzzy_rules.yaml'
 GOAL = '< 10 us and >= 500x faster than pyfuzzylite'
 

@@ -43,9 +43,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from benchmarks.common import BenchResult
+from benchmarks.common import ROOT, BenchResult
 
-ROOT = Path(os.environ.get('FUZZYPI_ROOT', Path(__file__).resolve().parents[1]))
 RUN_NODE = ROOT / 'scripts' / 'run_node.sh'
 DURATION = 10.0  # s of sim time: the paper's reach, config/experiment.yaml `duration`
 PAYLOAD = 5.0  # kg: the `mass` condition

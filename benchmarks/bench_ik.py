@@ -9,7 +9,6 @@ with all its checks (singularity probe, limits), which has no Pinocchio twin.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -25,9 +24,7 @@ from fuzzypi_control.ik import (
 )
 from fuzzypi_control.kinematics import ArmKinematics
 
-from benchmarks.common import BenchResult, median_us
-
-ROOT = Path(os.environ.get('FUZZYPI_ROOT', Path(__file__).resolve().parents[1]))
+from benchmarks.common import ROOT, BenchResult, median_us
 
 
 def _robot() -> dict:

@@ -9,17 +9,13 @@ our servo model and readout cost on top of the physics engine itself.
 
 from __future__ import annotations
 
-import os
 import time
-from pathlib import Path
 
 import numpy as np
 import pybullet as pb
 from fuzzypi_sim.world import HumanoidWorld, WorldConfig
 
-from benchmarks.common import BenchResult, median_us
-
-ROOT = Path(os.environ.get('FUZZYPI_ROOT', Path(__file__).resolve().parents[1]))
+from benchmarks.common import ROOT, BenchResult, median_us
 
 
 def _sim_rate(world: HumanoidWorld, seconds: float) -> float:

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import os
 import statistics
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from pathlib import Path
+
+# The project root: FUZZYPI_ROOT (scripts/env.sh), else the checkout this file is in.
+ROOT = Path(os.environ.get('FUZZYPI_ROOT', Path(__file__).resolve().parents[1]))
 
 
 @dataclass(frozen=True)

@@ -98,12 +98,11 @@ def reference_controller():
     from fuzzypi_control.controllers import (
         EndEffectorController,
         config_from_parameters,
-        load_parameter_file,
     )
+    from fuzzypi_experiments.params import node_parameters
 
-    return EndEffectorController(
-        config_from_parameters(load_parameter_file(CONFIG / 'fuzzy_pi.yaml'))
-    )
+    files = [CONFIG / 'robot.yaml', CONFIG / 'fuzzy_pi.yaml']  # what the node is started with
+    return EndEffectorController(config_from_parameters(node_parameters('fuzzy_pi_node', files)))
 
 
 def test_paired_inputs_get_one_answer_per_step_with_the_step_stamp(ros):

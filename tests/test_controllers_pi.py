@@ -17,9 +17,9 @@ from fuzzypi_control.controllers import (
     Mode,
     Status,
     config_from_parameters,
-    load_parameter_file,
 )
 from fuzzypi_control.fuzzy import scheduler_from_dict
+from fuzzypi_experiments.params import node_parameters
 
 ROOT = Path(__file__).resolve().parents[1]
 START = (0.25, -0.27, 0.70)
@@ -27,7 +27,7 @@ DT = 0.004
 
 
 def params(**overrides) -> dict:
-    p = load_parameter_file(ROOT / 'config' / 'fuzzy_pi.yaml')
+    p = node_parameters('fuzzy_pi_node', [ROOT / 'config' / 'fuzzy_pi.yaml'])
     p['rules_path'] = str(ROOT / 'config' / 'fuzzy_rules.yaml')
     p['trajectory_path'] = str(ROOT / 'config' / 'trajectory.yaml')
     p.update(overrides)

@@ -484,12 +484,3 @@ def config_from_parameters(params: Mapping[str, Any]) -> ControllerConfig:
             minimum=0.0,
         ),
     )
-
-
-def load_parameter_file(path: str | os.PathLike[str], node_name: str = 'fuzzy_pi_node') -> dict:
-    """The flat parameters of ``node_name`` in one ROS 2 parameter file (``/**`` then its own)."""
-    data = yaml.safe_load(resolve_path(path).read_text()) or {}
-    params: dict[str, Any] = {}
-    for section in ('/**', node_name, f'/{node_name}'):
-        params.update((data.get(section) or {}).get('ros__parameters') or {})
-    return params

@@ -18,11 +18,9 @@ Parameters: config/robot.yaml (the robot) and config/ik.yaml (this node).
 
 from __future__ import annotations
 
-import os
 import time
 from collections import Counter, OrderedDict
 from dataclasses import fields
-from pathlib import Path
 
 import numpy as np
 import rclpy
@@ -36,6 +34,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Int8
 
+from fuzzypi_control.controllers import resolve_path
 from fuzzypi_control.ik import IKConfig, IKConfigError, IKInputError, IKSolver, IKStatus
 from fuzzypi_control.kinematics import (
     ArmKinematics,
@@ -59,11 +58,6 @@ def _stamp_ns(header) -> int:
     return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
 
 
-def _resolve(path: str) -> Path:
-    p = Path(path)
-    return p if p.is_absolute() else Path(os.environ.get('FUZZYPI_ROOT', '.')) / p
-
-
 class RejectedInputError(Exception):
     """An input the node refuses; the message is the reason (also the counter's key)."""
 
@@ -85,7 +79,7 @@ class IKNode(Node):
             raise IKConfigError(f'cmd_timeout must be >= 0 (0 disables it), not {self.cmd_timeout}')
         if not self.dt > 0:
             raise IKConfigError(f'control_period must be > 0, not {self.dt}')
-        self.kin = ArmKinematics.from_urdf(_resolve(urdf), base, ee, joints)
+        self.kin = ArmKinematics.from_urdf(resolve_path(urdf), base, ee, joints)
         self.solver = IKSolver(self.kin, self._ik_config())
         self.joints = self.kin.joint_names
 

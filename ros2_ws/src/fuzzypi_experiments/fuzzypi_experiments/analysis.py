@@ -111,13 +111,20 @@ def load_run(bag_dir: Path) -> RunSeries:
     )
 
 
-def _plot_positions(
-    runs: dict[str, RunSeries], conditions: list[str], out: Path, metric_start: float
-) -> list[Path]:
+def _pyplot():
+    """matplotlib's pyplot on the file-only Agg backend (imported when plots are made)."""
     import matplotlib
 
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _plot_positions(
+    runs: dict[str, RunSeries], conditions: list[str], out: Path, metric_start: float
+) -> list[Path]:
+    plt = _pyplot()
 
     paths = []
     for fig_no, (k, axis) in zip((6, 7, 8), enumerate(AXES), strict=True):
@@ -155,10 +162,7 @@ def _plot_positions(
 
 
 def _plot_gains(runs: dict[str, RunSeries], conditions: list[str], out: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     paths = []
     for fig_no, (k, axis) in ((9, (0, 'x')), (10, (2, 'z'))):
@@ -192,10 +196,7 @@ def _plot_gains(runs: dict[str, RunSeries], conditions: list[str], out: Path) ->
 
 
 def _plot_disturbance(runs: dict[str, RunSeries], out: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     fig, axs = plt.subplots(1, 2, figsize=(12, 4.2), squeeze=False)
     for name, run in runs.items():

@@ -12,25 +12,14 @@ from __future__ import annotations
 
 import os
 from collections.abc import Iterable, Mapping
-from pathlib import Path
 from typing import Any
 
 import yaml
+from fuzzypi_control.controllers import resolve_path  # the one rule for path parameters
 
 
 class ParamsError(ValueError):
     """A parameter file cannot be used."""
-
-
-def project_root() -> Path:
-    """FUZZYPI_ROOT (set by scripts/env.sh), else the current directory."""
-    return Path(os.environ.get('FUZZYPI_ROOT', '.')).resolve()
-
-
-def resolve_path(path: str | os.PathLike[str]) -> Path:
-    """Resolve a path parameter: absolute as is, relative to the project root otherwise."""
-    p = Path(path)
-    return p if p.is_absolute() else project_root() / p
 
 
 def node_parameters(
