@@ -341,7 +341,8 @@ def composed_graph(executor: str) -> list:
 def _batch(say=print) -> tuple[float, float, float, str]:
     """(rate incl. world building, stepping-only rate, CPU s, note) of run_case."""
     import yourdfpy  # noqa: F401 - a one-off import (~1 s, trimesh) is no part of a case's cost
-    from fuzzypi_experiments.batch import Case, run_case
+    from fuzzypi_experiments.batch import run_case
+    from fuzzypi_experiments.experiment import Case
 
     first_step: list[float] = []
 

@@ -14,7 +14,8 @@ import pytest
 import yaml
 from fuzzypi_bag.reader import BagReader
 from fuzzypi_experiments.analysis import load_run
-from fuzzypi_experiments.batch import experiment_cases, run_case
+from fuzzypi_experiments.batch import run_case
+from fuzzypi_experiments.experiment import experiment_cases
 from graph import ROOT, wait_until
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]

@@ -14,7 +14,8 @@ import time
 import numpy as np
 import pytest
 import rclpy
-from fuzzypi_experiments.batch import Case, run_case
+from fuzzypi_experiments.batch import run_case
+from fuzzypi_experiments.experiment import Case
 from fuzzypi_msgs.msg import FuzzyPIState
 from geometry_msgs.msg import Vector3Stamped
 from graph import NodeProcess, wait_until

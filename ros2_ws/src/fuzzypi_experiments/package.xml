@@ -7,6 +7,7 @@
   <maintainer email="maintainers@fuzzypi.dev">fuzzypi maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>fuzzypi_common</exec_depend>
   <exec_depend>fuzzypi_sim</exec_depend>
   <exec_depend>fuzzypi_control</exec_depend>
   <exec_depend>fuzzypi_bag</exec_depend>

@@ -28,7 +28,6 @@ import json
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 import yaml
@@ -39,6 +38,7 @@ from fuzzypi_sim.commands import check_command
 from fuzzypi_sim.world import HumanoidWorld, WorldConfig
 
 from fuzzypi_experiments.analysis import RunSeries, mean_abs_deviation
+from fuzzypi_experiments.experiment import Case, experiment_cases
 from fuzzypi_experiments.params import node_parameters, resolve_path
 
 ROBOT = 'config/robot.yaml'
@@ -47,31 +47,6 @@ NODE_FILES = {
     'ik_node': (ROBOT, 'config/ik.yaml'),
     'fuzzy_pi_node': (ROBOT, 'config/fuzzy_pi.yaml'),
 }
-
-
-@dataclass(frozen=True)
-class Case:
-    """One run of the experiment: a payload and a controller mode."""
-
-    condition: str
-    payload_mass: float
-    controller: str
-    controller_parameters: tuple[tuple[str, object], ...] = ()  # fuzzy_pi_node overrides
-
-    @property
-    def name(self) -> str:
-        return f'{self.condition}_{self.controller}'
-
-
-def experiment_cases(experiment_file: str = 'config/experiment.yaml') -> tuple[list[Case], dict]:
-    """The cases of config/experiment.yaml, in the order run_experiment.sh runs them."""
-    experiment = yaml.safe_load(resolve_path(experiment_file).read_text())
-    cases = [
-        Case(condition, float(mass), controller, tuple(overrides.items()))
-        for condition, mass in experiment['conditions'].items()
-        for controller, overrides in experiment['controllers'].items()
-    ]
-    return cases, experiment
 
 
 def run_case(

@@ -1,0 +1,1 @@
+"""What every fuzzypi package shares: the topic contract, stamps, frames, paths."""
