@@ -2,10 +2,10 @@
 
 1. Recorder: the highest rate of /joint_states-sized messages (JointState, 31 joints, ~1.6 kB,
    reliable) at which bag_record stores every message, on a ladder of publish rates. Peer:
-   fuzzypi_bag.counter, a plain rclpy process with the same raw subscription that only counts
+   tests/bag_counter.py, a plain rclpy process with the same raw subscription that only counts
    (the ceiling of a Python subscriber over DDS here).
 2. Player: messages/s bag_play publishes from a bag of such messages at rate 1000 (no waiting),
-   beside the synthetic publisher publishing the same prebuilt bytes flat out.
+   beside the synthetic publisher (tests/bag_synth.py) publishing the same prebuilt bytes flat out.
 Processes: real nodes over DDS on loopback, in a domain of their own.
 """
 
@@ -21,9 +21,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from benchmarks.common import ROOT, BenchResult
+from benchmarks.common import ROOT, TESTS, BenchResult
 
 RUN_NODE = str(ROOT / 'scripts' / 'run_node.sh')
+SYNTH = str(TESTS / 'bag_synth.py')
+COUNTER = str(TESTS / 'bag_counter.py')
 LADDER = (1000, 2000, 4000, 6000, 8000, 12000, 0)  # msg/s asked of the publisher; 0 = flat out
 COUNT = 3000
 
@@ -55,7 +57,7 @@ def _stop(proc: subprocess.Popen) -> None:
 
 def _synth(env: dict, *args: str) -> dict:
     with tempfile.NamedTemporaryFile('r', suffix='.json') as out:
-        subprocess.run([sys.executable, '-m', 'fuzzypi_bag.synth', '--topics', '/joint_states',
+        subprocess.run([sys.executable, SYNTH, '--topics', '/joint_states',
                         '--joints', '31', '--prebuilt', *args, '--out', out.name],
                        env=env, check=True, timeout=120, capture_output=True)  # fmt: skip
         return json.load(open(out.name))
@@ -68,7 +70,7 @@ def _trial(env: dict, rate: int, recorder: bool, folder: Path) -> tuple[float, b
         cmd = [RUN_NODE, 'fuzzypi_bag', 'bag_record', '--ros-args', '-p', f'output:={out}',
                '-p', "topics:=['/joint_states']"]  # fmt: skip
     else:
-        cmd = [sys.executable, '-m', 'fuzzypi_bag.counter', '/joint_states']
+        cmd = [sys.executable, COUNTER, '/joint_states']
     proc, log = _start(cmd, env)
     try:
         pub = _synth(env, '--count', str(COUNT), '--rate', str(rate), '--wait-subs', '1')
@@ -100,7 +102,7 @@ def _ladder(env: dict, recorder: bool, folder: Path) -> tuple[float, str]:
 
 def _player_rate(env: dict, bag: Path) -> tuple[float, float]:
     """(player msg/s, plain publisher msg/s), each publishing to one counting subscriber."""
-    counter, log = _start([sys.executable, '-m', 'fuzzypi_bag.counter', '/joint_states'], env)
+    counter, log = _start([sys.executable, COUNTER, '/joint_states'], env)
     try:
         proc = subprocess.run([RUN_NODE, 'fuzzypi_bag', 'bag_play', str(bag), '--ros-args',
                                '-p', 'rate:=1000.0', '-p', 'wait_for_subscribers:=1'],

@@ -11,6 +11,8 @@ from pathlib import Path
 
 # The project root: FUZZYPI_ROOT (scripts/env.sh), else the checkout this file is in.
 ROOT = Path(os.environ.get('FUZZYPI_ROOT', Path(__file__).resolve().parents[1]))
+# Test-side helper processes the benchmarks run too (tests/bag_synth.py, tests/bag_counter.py).
+TESTS = ROOT / 'tests'
 
 
 @dataclass(frozen=True)

@@ -10,13 +10,13 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 import yaml
+from bag_synth import Payloads
 from fuzzypi_bag import recover as recover_cli
 from fuzzypi_bag.errors import BagError, BagFormatError, ConfigError, DefinitionError
 from fuzzypi_bag.metadata import duration_map
 from fuzzypi_bag.msgdefs import SEPARATOR, complete_definition, compose_definition
 from fuzzypi_bag.reader import BagReader
 from fuzzypi_bag.storage import BagWriter, WriterOptions
-from fuzzypi_bag.synth import Payloads
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mcap.reader import make_reader

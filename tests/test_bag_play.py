@@ -8,8 +8,8 @@ import time
 
 import numpy as np
 import pytest
+from bag_synth import TYPES, run_synth
 from fuzzypi_bag.reader import BagReader
-from fuzzypi_bag.synth import TYPES, run_synth
 from graph import ROOT, NodeProcess, wait_until
 from mcap.writer import CompressionType, Writer
 

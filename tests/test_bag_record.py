@@ -10,9 +10,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from bag_synth import SCRIPT as SYNTH
+from bag_synth import TYPES, Payloads, run_synth
 from fuzzypi_bag.errors import BagFormatError
 from fuzzypi_bag.reader import BagReader
-from fuzzypi_bag.synth import TYPES, Payloads, run_synth
 from graph import ROOT, NodeProcess, wait_until
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
@@ -133,7 +134,7 @@ def test_sigterm_finalises_the_bag_with_zstd(tmp_path):
 def test_sigkill_keeps_closed_chunks_and_recover_rebuilds_the_bag(tmp_path):
     out = tmp_path / 'kill'
     synth = subprocess.Popen(
-        [sys.executable, '-m', 'fuzzypi_bag.synth', '--count', '3000', '--rate', '500',
+        [sys.executable, str(SYNTH), '--count', '3000', '--rate', '500',
          '--sim-time', '--wait-subs', '1', '--topics', '/joint_states', '/fuzzy_pi/state'],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     try:
@@ -176,7 +177,7 @@ def test_qos_follows_publishers_and_late_topics_are_found(tmp_path):
     out = tmp_path / 'qos'
     pub_json = tmp_path / 'latched.json'
     latched = subprocess.Popen(
-        [sys.executable, '-m', 'fuzzypi_bag.synth', '--topics', '/ee/pose', '--count', '50',
+        [sys.executable, str(SYNTH), '--topics', '/ee/pose', '--count', '50',
          '--transient-local', '--depth', '50', '--out', str(pub_json), '--linger', '30'],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     try:

@@ -7,8 +7,8 @@ import signal
 import subprocess
 
 import pytest
+from bag_synth import run_synth
 from fuzzypi_bag.reader import BagReader
-from fuzzypi_bag.synth import run_synth
 from graph import ROOT, wait_until
 
 pytestmark = [pytest.mark.graph, pytest.mark.timeout(120)]

@@ -14,5 +14,6 @@ Executables (``scripts/run_node.sh fuzzypi_bag <exe>``; one-command wrappers
 ROS-free modules: :mod:`~fuzzypi_bag.reader` (analysis API: topics, messages, numpy arrays),
 :mod:`~fuzzypi_bag.storage` (the writer), :mod:`~fuzzypi_bag.metadata`,
 :mod:`~fuzzypi_bag.msgdefs` (ros2msg definitions, rosbags typestores).
-Test helpers: :mod:`~fuzzypi_bag.synth` (a scripted publisher), :mod:`~fuzzypi_bag.counter`.
+The test-side helpers (a scripted publisher, a raw counting subscriber) are in ``tests/``:
+``bag_synth.py`` and ``bag_counter.py``.
 """

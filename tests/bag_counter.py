@@ -1,6 +1,6 @@
 """The benchmark's peer: a plain rclpy process that counts raw messages of topics, nothing else.
 
-    python -m fuzzypi_bag.counter /joint_states [/other ...]
+    python tests/bag_counter.py /joint_states [/other ...]
 
 Subscribes like bag_record (serialized, reliable, keep_last 1000) once the topic has a
 publisher, and on SIGINT/SIGTERM prints ``{"topic": count, ...}`` as JSON and exits 0.
@@ -13,12 +13,11 @@ import signal
 import sys
 
 import rclpy
+from fuzzypi_bag.record import message_class
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
-
-from .record import message_class
 
 
 def main(argv: list[str] | None = None) -> int:

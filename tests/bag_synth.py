@@ -1,6 +1,6 @@
-"""A synthetic publisher process for the bag tests and benchmark (not part of a robot run).
+"""A synthetic publisher process for the bag tests and benchmark (test side, not shipped).
 
-    python -m fuzzypi_bag.synth --count 500 --rate 250 --sim-time --joints 31 --out pub.json
+    python tests/bag_synth.py --count 500 --rate 250 --sim-time --joints 31 --out pub.json
 
 Publishes, per step k, ``/clock`` (with ``--sim-time``; t_k = k * period) and then
 ``/joint_states`` (JointState, ``--joints`` joints), ``/ee/pose`` (PoseStamped) and
@@ -21,9 +21,12 @@ import math
 import signal
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import rclpy
+from fuzzypi_bag.msgdefs import installed_typestore
+from fuzzypi_common.stamps import period_ns, split_ns
 from fuzzypi_msgs.msg import FuzzyPIState
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
@@ -31,8 +34,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from .msgdefs import installed_typestore
-
+SCRIPT = Path(__file__).resolve()  # run it as ``[sys.executable, str(SCRIPT), ...]``
 TYPES = {
     '/joint_states': ('sensor_msgs/msg/JointState', JointState),
     '/ee/pose': ('geometry_msgs/msg/PoseStamped', PoseStamped),
@@ -49,7 +51,8 @@ class Payloads:
         self.names = [f'joint_{i:02d}' for i in range(joints)]
 
     def _t(self, ns: int):
-        return self.ts.types['builtin_interfaces/msg/Time'](sec=ns // 10**9, nanosec=ns % 10**9)
+        sec, nanosec = split_ns(ns)
+        return self.ts.types['builtin_interfaces/msg/Time'](sec=sec, nanosec=nanosec)
 
     def _header(self, ns: int, frame: str):
         return self.ts.types['std_msgs/msg/Header'](stamp=self._t(ns), frame_id=frame)
@@ -155,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
             counts_ac[topic] += 1
 
     steps = range(1, args.count + args.pre_clock + 1)
-    step_ns = round(args.period * 1e9)
+    step_ns = period_ns(args.period)
     built = (
         {t: [payloads.build(t, k, k * step_ns) for k in steps] for t in pubs}
         if args.prebuilt
@@ -193,8 +196,8 @@ def main(argv: list[str] | None = None) -> int:
         },
         'pre_clock': args.pre_clock,
         'wall_s': wall,
-        'first_ns': (1 + args.pre_clock) * round(args.period * 1e9),
-        'last_ns': (args.count + args.pre_clock) * round(args.period * 1e9),
+        'first_ns': (1 + args.pre_clock) * step_ns,
+        'last_ns': (args.count + args.pre_clock) * step_ns,
     }
     if not clock_pub:
         del summary['topics']['/clock']
@@ -210,10 +213,6 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-if __name__ == '__main__':
-    sys.exit(main())
-
-
 def run_synth(*args: str, timeout: float = 60.0) -> dict:
     """Run this publisher in its own process (tests, benchmark); return its JSON summary."""
     import os
@@ -222,9 +221,13 @@ def run_synth(*args: str, timeout: float = 60.0) -> dict:
 
     with tempfile.NamedTemporaryFile('r', suffix='.json') as out:
         proc = subprocess.run(
-            [sys.executable, '-m', 'fuzzypi_bag.synth', *args, '--out', out.name],
+            [sys.executable, str(SCRIPT), *args, '--out', out.name],
             capture_output=True, text=True, timeout=timeout, env=dict(os.environ),
         )  # fmt: skip
         if proc.returncode != 0:
             raise RuntimeError(f'synth failed ({proc.returncode}): {proc.stderr[-2000:]}')
         return json.load(open(out.name))
+
+
+if __name__ == '__main__':
+    sys.exit(main())
