@@ -14,13 +14,14 @@ setup(
     zip_safe=True,
     maintainer='fuzzypi maintainers',
     maintainer_email='maintainers@fuzzypi.dev',
-    description="The paper's experiment: batch runner and analysis of recorded bags.",
+    description="The paper's experiment: graph runner, batch runner, analysis of recorded bags.",
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
             'batch_run = fuzzypi_experiments.batch:main',
             'analyze = fuzzypi_experiments.analysis:main',
             'graph_composed = fuzzypi_experiments.composed:main',
+            'run_experiment = fuzzypi_experiments.run_experiment:main',
         ],
     },
 )

@@ -1,0 +1,320 @@
+"""The paper's experiment end to end (``make demo``, ``scripts/run_experiment.sh``).
+
+For each condition (no payload, 5 kg tool) and each controller (pi, fuzzy_pi, and the
+fuzzy_pi_error_only ablation) of config/experiment.yaml, start every node as its own process with
+scripts/run_node.sh (``ros2 run`` where the ros2 CLI exists), record the run to
+``bags/<condition>_<controller>/``, stop everything cleanly when the sim reaches the end of the
+reach, then analyse the bags into ``results/`` (``analyze``).
+
+    run_experiment [--only <condition>_<controller>]... [--no-analysis]
+        [--experiment config/experiment.yaml] [--bags bags] [--results results] [--duration S]
+
+Ctrl-C (or SIGTERM), or any node dying, stops the whole graph (SIGINT, then SIGTERM, then SIGKILL,
+recorder last: :mod:`fuzzypi_experiments.supervisor`), leaves no process behind and keeps what was
+recorded; exit code 130 after Ctrl-C, 1 after a failed run. Node logs:
+``bags/<run>/logs/<node>.log`` (``bags/.logs/<run>/`` while the run lasts).
+``FUZZYPI_STALL_TIMEOUT`` (wall s, 60) without a new ``sim_time=`` progress line from the sim is a
+stuck graph. Paths on the command line are the
+caller's, relative to where the caller stands; the nodes run in the project root.
+
+DDS: the graph gets a domain of its own (``domain_id('run_experiment')``) unless the caller exported
+``ROS_DOMAIN_ID`` (scripts/run_experiment.sh says which, as ``FUZZYPI_PICK_DOMAIN_ID=1``, before
+scripts/env.sh gives the variable its default), and stays on loopback unless
+``ROS_AUTOMATIC_DISCOVERY_RANGE`` says otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import MutableMapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import FrameType
+
+import yaml
+
+from fuzzypi_experiments.experiment import Case, experiment_cases
+from fuzzypi_experiments.supervisor import (
+    Graph,
+    NodeExitedError,
+    SupervisorError,
+    domain_id,
+    project_root,
+    run_node_script,
+)
+
+PROG = 'run_experiment'
+STALL_VARIABLE = 'FUZZYPI_STALL_TIMEOUT'
+PICK_DOMAIN_VARIABLE = 'FUZZYPI_PICK_DOMAIN_ID'
+POLL = 0.5  # wall s between two looks at the graph
+PROGRESS = re.compile(rb'sim_time=([0-9.]*)')
+RECORDER = 'recorder'
+SIM = 'sim'
+
+
+class ExperimentError(RuntimeError):
+    """The experiment cannot be run as asked (exit code 2)."""
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """What config/experiment.yaml and the command line ask for."""
+
+    file: Path
+    cases: list[Case]
+    duration: str  # s of sim time, passed to sim_node's stop_after as written
+    record_topics: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Run:
+    """One graph run: a case, where its bag and its logs go."""
+
+    case: Case
+    bag: Path
+    log_dir: Path
+
+    @property
+    def name(self) -> str:
+        return self.case.name
+
+
+def load_experiment(file: Path, duration: str | None) -> Experiment:
+    if not file.is_file():
+        raise ExperimentError(f'no experiment file {file}')
+    try:
+        cases, doc = experiment_cases(str(file))
+        duration = str(doc['duration']) if duration is None else duration
+        topics = doc.get('record_topics') or []
+    except (yaml.YAMLError, KeyError, TypeError, AttributeError, ValueError) as exc:
+        raise ExperimentError(f'{file}: not a valid experiment file: {exc!r}') from exc
+    try:
+        float(duration)
+    except ValueError:
+        raise ExperimentError(f'duration must be a number of seconds, got {duration!r}') from None
+    if not isinstance(topics, list) or not all(isinstance(t, str) for t in topics):
+        raise ExperimentError(f'{file}: record_topics must be a list of topic names')
+    return Experiment(file, cases, duration, tuple(topics))
+
+
+def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, list[str]]]:
+    """(name, package, executable, arguments) of the nodes of one run, in start order: the
+    recorder, ik_node, fuzzy_pi_node, and sim_node last (it starts stepping once the others are
+    there, the recorder included: ``lockstep_min_subscribers:=2``)."""
+    recorder = ['--ros-args', '--params-file', 'config/bag.yaml']
+    recorder += ['-p', f'bag_record:output:={run.bag}']
+    if experiment.record_topics:
+        recorder += ['-p', f'bag_record:topics:=[{",".join(experiment.record_topics)}]']
+    controller = ['--ros-args', '--params-file', 'config/robot.yaml']
+    controller += ['--params-file', 'config/fuzzy_pi.yaml']
+    for key, value in run.case.controller_parameters:
+        controller += ['-p', f'fuzzy_pi_node:{key}:={value}']
+    sim = ['--ros-args', '--params-file', 'config/robot.yaml', '--params-file', 'config/sim.yaml']
+    sim += ['-p', f'sim_node:payload_mass:={run.case.payload_mass}']
+    sim += ['-p', f'sim_node:stop_after:={experiment.duration}']
+    sim += ['-p', 'sim_node:lockstep_min_subscribers:=2']
+    ik = ['--ros-args', '--params-file', 'config/robot.yaml', '--params-file', 'config/ik.yaml']
+    return [
+        (RECORDER, 'fuzzypi_bag', 'bag_record', recorder),
+        ('ik', 'fuzzypi_control', 'ik_node', ik),
+        ('controller', 'fuzzypi_control', 'fuzzy_pi_node', controller),
+        (SIM, 'fuzzypi_sim', 'sim_node', sim),
+    ]
+
+
+class Interrupt:
+    """SIGINT and SIGTERM, caught: the runner stops the graph itself, in its order."""
+
+    def __init__(self) -> None:
+        self.event = threading.Event()
+
+    def install(self) -> None:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._handle)
+
+    def _handle(self, signum: int, frame: FrameType | None) -> None:
+        self.event.set()
+        os.write(2, f'\n{PROG}: interrupted, stopping the graph\n'.encode())
+
+    def __bool__(self) -> bool:
+        return self.event.is_set()
+
+
+class Progress:
+    """The last ``sim_time=`` figure of the sim's log, read as the log grows."""
+
+    def __init__(self, log: Path) -> None:
+        self.log = log
+        self.offset = 0
+        self.rest = b''
+        self.value = ''
+
+    def update(self) -> str:
+        try:
+            with self.log.open('rb') as f:
+                f.seek(self.offset)
+                data = f.read()
+        except FileNotFoundError:
+            return self.value
+        self.offset += len(data)
+        lines, _, self.rest = (self.rest + data).rpartition(b'\n')  # complete lines only
+        found = PROGRESS.findall(lines)
+        if found:
+            self.value = found[-1].decode()
+        return self.value
+
+
+def run_one(run: Run, experiment: Experiment, interrupt: Interrupt, stall_timeout: float) -> bool:
+    """One graph run, recorded to ``run.bag``; False (after saying why) if it failed."""
+    shutil.rmtree(run.bag, ignore_errors=True)
+    shutil.rmtree(run.log_dir, ignore_errors=True)
+    run.log_dir.mkdir(parents=True)
+    failed = ''
+    graph = Graph(run.log_dir, stop_last=(RECORDER,), cwd=project_root())
+    try:
+        for name, package, executable, args in graph_nodes(run, experiment):
+            graph.start(name, package, executable, args)
+        sim = graph[SIM]
+        progress = Progress(sim.log)
+        last, last_change = '', time.monotonic()
+        while sim.alive():
+            try:
+                graph.check(exclude=(SIM,))
+            except NodeExitedError as exc:
+                failed = f'{exc.name} exited early with code {exc.returncode}'
+            if interrupt:
+                failed = 'interrupted'
+            t = progress.update()
+            if t != last:
+                last, last_change = t, time.monotonic()
+            if time.monotonic() - last_change > stall_timeout:
+                failed = f'no simulation progress for {stall_timeout:g} s'
+            if failed:
+                break
+            print(
+                f'\r[{run.name}] sim time {float(t or 0):5.2f} / {experiment.duration} s',
+                end='',
+                flush=True,
+            )
+            interrupt.event.wait(POLL)
+        if not failed and sim.returncode != 0:
+            failed = f'sim exited with code {sim.returncode}'
+    except SupervisorError as exc:
+        failed = str(exc)
+    finally:
+        graph.stop()
+        run.bag.mkdir(parents=True, exist_ok=True)  # the logs' place, even with no bag in it
+        shutil.rmtree(run.bag / 'logs', ignore_errors=True)
+        try:
+            shutil.move(str(run.log_dir), str(run.bag / 'logs'))
+        except OSError as exc:
+            print(f'\n{PROG}: logs left in {run.log_dir}: {exc}', file=sys.stderr)
+    if failed:
+        print(f'\n[{run.name}] FAILED: {failed} (logs: {run.bag}/logs)', file=sys.stderr)
+        return False
+    print(f'\r[{run.name}] done: {experiment.duration} s of sim time recorded to {run.bag}')
+    return True
+
+
+def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+    root = project_root()
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description="The paper's experiment: every run of config/experiment.yaml as a graph of "
+        'node processes, recorded to <bags>/<condition>_<controller>/, then analysed into '
+        '<results>/. Ctrl-C or a node dying stops the graph and keeps the bag.',
+    )
+    parser.add_argument(
+        '--only',
+        action='append',
+        default=[],
+        metavar='RUN',
+        help='run only <condition>_<controller> (repeatable), e.g. mass_fuzzy_pi',
+    )
+    parser.add_argument(
+        '--no-analysis', dest='analysis', action='store_false', help='record only, no analyze'
+    )
+    parser.add_argument('--experiment', type=Path, default=root / 'config' / 'experiment.yaml')
+    parser.add_argument('--bags', type=Path, default=root / 'bags', help='where the bags go')
+    parser.add_argument('--results', type=Path, default=root / 'results', help='analysis output')
+    parser.add_argument(
+        '--duration', metavar='S', help="s of sim time per run (default: the experiment's)"
+    )
+    args = parser.parse_args(argv)
+    for key in ('experiment', 'bags', 'results'):  # the caller's paths, made absolute here
+        setattr(args, key, getattr(args, key).resolve())
+    return args
+
+
+def choose_domain(env: MutableMapping[str, str]) -> None:
+    """A DDS domain of our own unless the caller chose one; loopback unless the caller chose."""
+    if env.pop(PICK_DOMAIN_VARIABLE, '') or not env.get('ROS_DOMAIN_ID'):
+        env['ROS_DOMAIN_ID'] = str(domain_id('run_experiment'))
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    interrupt = Interrupt()
+    interrupt.install()
+    try:
+        args = parse_args(argv)
+        choose_domain(os.environ)
+        print(
+            f'{PROG}: ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}, '
+            f'ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"]}',
+            flush=True,
+        )
+        experiment = load_experiment(args.experiment, args.duration)
+        try:
+            stall_timeout = float(os.environ.get(STALL_VARIABLE, '60'))
+        except ValueError:
+            raise ExperimentError(
+                f'{STALL_VARIABLE} must be a number of seconds, got {os.environ[STALL_VARIABLE]!r}'
+            ) from None
+        names = [c.name for c in experiment.cases]
+        unknown = [n for n in args.only if n not in names]
+        if unknown:
+            raise ExperimentError(
+                f'--only {", ".join(unknown)}: no such run; the runs are {", ".join(names)}'
+            )
+        run_node = run_node_script()
+    except (ExperimentError, SupervisorError) as exc:
+        print(f'{PROG}: {exc}', file=sys.stderr)
+        return 2
+
+    start, ok = time.monotonic(), True
+    for case in experiment.cases:
+        if args.only and case.name not in args.only:
+            continue
+        if interrupt:
+            break
+        run = Run(case, args.bags / case.name, args.bags / '.logs' / case.name)
+        if not run_one(run, experiment, interrupt, stall_timeout):
+            ok = False
+            break
+    with contextlib.suppress(OSError):  # not there, or holds something we did not put there
+        (args.bags / '.logs').rmdir()
+    print(f'{PROG}: graph runs took {time.monotonic() - start:.0f} s', flush=True)
+    if interrupt:
+        return 130
+    if not ok:
+        return 1
+    if args.analysis:
+        command = [str(run_node), 'fuzzypi_experiments', 'analyze', '--bags', str(args.bags)]
+        command += ['--out', str(args.results), '--experiment', str(args.experiment)]
+        if subprocess.run(command, cwd=project_root(), check=False).returncode != 0:
+            return 130 if interrupt else 1
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
