@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pybullet as pb
 import pytest
+from fuzzypi_sim.config import ARM_JOINTS, WorldConfig
 from fuzzypi_sim.errors import CommandError
 from fuzzypi_sim.kinematic import KinematicArm, KinematicConfig
-from fuzzypi_sim.world import ARM_JOINTS, HumanoidWorld, WorldConfig
+from fuzzypi_sim.world import HumanoidWorld
 from test_sim_node import run_lockstep, sine_commands, step_of
 
 ELBOW = ARM_JOINTS.index('r_elbow_pitch')

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from fuzzypi_sim.world import ARM_JOINTS, HumanoidWorld, WorldConfig
+from fuzzypi_sim.config import ARM_JOINTS, WorldConfig
+from fuzzypi_sim.world import HumanoidWorld
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from graph import NodeProcess, wait_until
 from rclpy.executors import SingleThreadedExecutor

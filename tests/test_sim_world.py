@@ -8,14 +8,11 @@ import numpy as np
 import pinocchio as pin
 import pybullet as pb
 import pytest
+from fuzzypi_sim.config import DEFAULT_HOLD_GAINS, WorldConfig
 from fuzzypi_sim.errors import CommandError, ModelError, SimConfigError
-from fuzzypi_sim.world import (
-    DEFAULT_HOLD_GAINS,
-    HumanoidWorld,
-    WorldConfig,
-    model_urdf_text,
-    momentum_about,
-)
+from fuzzypi_sim.model import model_urdf_text
+from fuzzypi_sim.momentum import momentum_about
+from fuzzypi_sim.world import HumanoidWorld
 
 STEPS_PER_S = 250  # control_period 0.004
 # A reach: shoulder forward and elbow opening for 1 s, then hold for 2 s.
@@ -298,3 +295,22 @@ def test_config_errors_name_the_cause(tmp_path):
         HumanoidWorld(WorldConfig(urdf_path=str(tmp_path / 'missing.urdf')))
     with pytest.raises(SimConfigError, match='outside joint limits'):
         HumanoidWorld(WorldConfig(initial_arm=(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)))
+
+
+@pytest.mark.parametrize(
+    ('params', 'key'),
+    [
+        ({'physics_step': 'fast'}, 'physics_step'),
+        ({'solver_iterations': [50]}, 'solver_iterations'),
+        ({'arm_kv': 3.0}, 'arm_kv'),
+        ({'arm_ki': ['a'] * 7}, 'arm_ki'),
+        ({'hold_gains.knee_pitch': ['stiff', 1.0]}, 'hold_gains.knee_pitch'),
+        ({'settle_time': -1.0}, 'settle_time'),
+        ({'accel_noise': -0.1}, 'accel_noise'),
+    ],
+)
+def test_bad_parameters_name_their_key_and_keep_their_cause(params, key):
+    with pytest.raises(SimConfigError, match=key.replace('.', r'\.')) as info:
+        WorldConfig.from_parameters(params)
+    if not isinstance(next(iter(params.values())), float):
+        assert isinstance(info.value.__cause__, (TypeError, ValueError))

@@ -6,7 +6,7 @@ reports the velocity it really had, i.e. less). Every other joint stays at its i
 the torso stays upright and still at ``torso_position``. The IMU reads gravity only.
 
 The upper-body angular momentum is computed exactly as the physics world defines it (torso
-subtree, about the torso origin, world-aligned axes; see :mod:`fuzzypi_sim.world`) by summing the
+subtree, about the torso origin, world-aligned axes; see :mod:`fuzzypi_sim.momentum`) by summing the
 Pinocchio body momenta of the rigid-body model for the joint velocities of the last period. Since
 the torso does not move, it is the momentum of the arm motion alone.
 
@@ -22,20 +22,15 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from fuzzypi_sim.config import ARM_JOINTS, DEFAULT_HOLD_POSTURE, GRAVITY, WorldConfig
 from fuzzypi_sim.errors import CommandError, ModelError, SimConfigError
-from fuzzypi_sim.world import (
-    ARM_JOINTS,
-    DEFAULT_HOLD_POSTURE,
-    GRAVITY,
-    WorldConfig,
-    WorldState,
-    model_urdf_text,
-)
+from fuzzypi_sim.model import model_urdf_text
+from fuzzypi_sim.state import WorldState
 
 
 @dataclass(frozen=True)
 class KinematicConfig:
-    """Parameters of the mock plant (a subset of :class:`~fuzzypi_sim.world.WorldConfig`)."""
+    """Parameters of the mock plant (a subset of :class:`~fuzzypi_sim.config.WorldConfig`)."""
 
     urdf_path: str = 'urdf/thor_rd.urdf'
     control_period: float = 0.004

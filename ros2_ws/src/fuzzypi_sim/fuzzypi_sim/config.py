@@ -1,0 +1,219 @@
+"""The simulated world's parameters: :class:`WorldConfig`, its defaults and its validation.
+
+No ROS and no PyBullet in this module. ``WorldConfig`` is frozen and checks itself when built; a
+bad value raises :class:`~fuzzypi_sim.errors.SimConfigError` naming its key.
+:meth:`WorldConfig.from_parameters` builds one from flat ROS parameters (config/robot.yaml +
+config/sim.yaml), as ``sim_node`` and the in-process batch runner both do.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+from fuzzypi_sim.errors import SimConfigError
+
+GRAVITY = 9.81  # [m/s^2], along world -z
+ARM_JOINTS = (
+    'r_shoulder_pitch',
+    'r_shoulder_roll',
+    'r_shoulder_yaw',
+    'r_elbow_pitch',
+    'r_wrist_yaw',
+    'r_wrist_roll',
+    'r_wrist_pitch',
+)
+
+# Initial posture of the joints that hold still (name -> rad). The legs are slightly bent
+# (hip -0.15, knee 0.3, ankle -0.15 keeps the pelvis above the ankles); the left arm hangs.
+DEFAULT_HOLD_POSTURE = {
+    'waist_yaw': 0.0,
+    'l_shoulder_pitch': 0.1,
+    'l_shoulder_roll': 0.15,
+    'l_shoulder_yaw': 0.0,
+    'l_elbow_pitch': -0.3,
+    'l_wrist_yaw': 0.0,
+    'l_wrist_roll': 0.0,
+    'l_wrist_pitch': 0.0,
+    'l_hip_yaw': 0.0,
+    'l_hip_roll': 0.0,
+    'l_hip_pitch': -0.15,
+    'l_knee_pitch': 0.3,
+    'l_ankle_pitch': -0.15,
+    'l_ankle_roll': 0.0,
+    'r_hip_yaw': 0.0,
+    'r_hip_roll': 0.0,
+    'r_hip_pitch': -0.15,
+    'r_knee_pitch': 0.3,
+    'r_ankle_pitch': -0.15,
+    'r_ankle_roll': 0.0,
+}
+
+# Coulomb friction of the gearboxes [N m], by joint name without its l_/r_ prefix. It is what
+# damps the slow whole-body sway on the ankles: their explicit kd must stay small, since a foot
+# that lifts has almost no inertia beyond the joint.
+DEFAULT_JOINT_FRICTION = {'ankle_pitch': 2.0, 'ankle_roll': 2.0}
+
+# PD gains (kp N m/rad, kd N m s/rad) of the holding servos, by joint name without its l_/r_
+# prefix. Legs: stiff enough to stand with margin over gravity's toppling stiffness m g h
+# (about 650 N m/rad at the ankles) yet soft enough that the torso leans by a degree or two when
+# the arm reaches with 5 kg. Damping is kept low on joints with little inertia beyond them
+# (ankles, wrists), where explicit torque damping at a 1 ms step would go unstable.
+DEFAULT_HOLD_GAINS = {
+    'waist_yaw': (800.0, 20.0),
+    'hip_yaw': (1000.0, 10.0),
+    'hip_roll': (3000.0, 100.0),
+    'hip_pitch': (2000.0, 100.0),
+    'knee_pitch': (3000.0, 100.0),
+    'ankle_pitch': (1500.0, 8.0),
+    'ankle_roll': (2500.0, 8.0),
+    'shoulder_pitch': (300.0, 5.0),
+    'shoulder_roll': (300.0, 5.0),
+    'shoulder_yaw': (100.0, 1.0),
+    'elbow_pitch': (150.0, 2.0),
+    'wrist_yaw': (20.0, 0.1),
+    'wrist_roll': (20.0, 0.1),
+    'wrist_pitch': (20.0, 0.1),
+}
+
+
+def _tuple(values: Sequence[float], n: int, name: str) -> tuple[float, ...]:
+    try:
+        out = tuple(float(v) for v in values)
+    except (TypeError, ValueError) as exc:
+        raise SimConfigError(f'{name} must be {n} finite numbers, got {values!r}') from exc
+    if len(out) != n or not all(math.isfinite(v) for v in out):
+        raise SimConfigError(f'{name} must be {n} finite numbers, got {values!r}')
+    return out
+
+
+# WorldConfig fields as ROS parameters (see WorldConfig.from_parameters).
+PARAMETER_SCALARS = (
+    'urdf_path',
+    'ee_link',
+    'physics_step',
+    'payload_mass',
+    'payload_radius',
+    'friction',
+    'solver_iterations',
+    'settle_time',
+    'gyro_noise',
+    'accel_noise',
+    'noise_seed',
+    'fall_tilt',
+    'fall_height',
+)
+PARAMETER_VECTORS = ('initial_arm', 'arm_kv', 'arm_ki', 'payload_offset')
+PARAMETER_MAPS = ('hold_gains', 'joint_friction', 'hold_posture')  # one parameter per key
+
+
+def _map_value(key: str, value: object) -> object:
+    """One entry of a map parameter (``hold_gains.<joint>`` etc.): a number or a tuple of them."""
+    try:
+        if isinstance(value, (list, tuple)):
+            return tuple(float(v) for v in value)
+        return float(value)
+    except (TypeError, ValueError) as exc:
+        raise SimConfigError(f'{key} must be a number or a list of numbers, got {value!r}') from exc
+
+
+def _convert(name: str, kind: type, value: object) -> object:
+    """``kind(value)`` (a parameter as its default's type), or an error naming the key."""
+    try:
+        return kind(value)
+    except (TypeError, ValueError) as exc:
+        raise SimConfigError(f'{name} must be a {kind.__name__}, got {value!r}') from exc
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Every parameter of the simulated world. Units SI; angles rad."""
+
+    urdf_path: str = 'urdf/thor_rd.urdf'
+    physics_step: float = 0.001
+    control_period: float = 0.004
+    arm_joints: tuple[str, ...] = ARM_JOINTS
+    base_link: str = 'torso'
+    ee_link: str = 'r_tool_flange'
+    # Elbow bent, hand in front of and below the shoulder, far from limits and singularities;
+    # a 0.25 m reach with a 0.3 m lift stays inside the workspace (see config/sim.yaml).
+    initial_arm: tuple[float, ...] = (0.2, -0.1, 0.0, -1.5, 0.0, 0.0, -0.3)
+    hold_posture: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_HOLD_POSTURE))
+    # Arm velocity servos, per arm joint: proportional [N m s/rad] and integral [N m/rad] gains.
+    # for ~40 rad/s and damping ~0.7 with the 5 kg tool (stiffer and better damped without).
+    arm_kv: tuple[float, ...] = (130.0, 75.0, 60.0, 60.0, 1.0, 8.0, 8.0)
+    arm_ki: tuple[float, ...] = (4000.0, 2200.0, 1700.0, 1800.0, 30.0, 240.0, 240.0)
+    hold_gains: Mapping[str, tuple[float, float]] = field(
+        default_factory=lambda: dict(DEFAULT_HOLD_GAINS)
+    )
+    joint_friction: Mapping[str, float] = field(
+        default_factory=lambda: dict(DEFAULT_JOINT_FRICTION)
+    )
+    payload_mass: float = 0.0
+    payload_offset: tuple[float, float, float] = (0.0, 0.0, -0.05)  # in the ee_link frame [m]
+    payload_radius: float = 0.05  # solid sphere [m]
+    friction: float = 1.0
+    solver_iterations: int = 50
+    settle_time: float = 4.0  # sim time the servos hold before step 0 [s]
+    gyro_noise: float = 0.0  # std of white noise added to the IMU angular velocity [rad/s]
+    accel_noise: float = 0.0  # std of white noise added to the IMU acceleration [m/s^2]
+    noise_seed: int = 0
+    fall_tilt: float = 0.6  # torso tilt from upright that counts as fallen [rad]
+    fall_height: float = 0.6  # torso origin height below which the robot has fallen [m]
+
+    def __post_init__(self) -> None:
+        if not (self.physics_step > 0 and math.isfinite(self.physics_step)):
+            raise SimConfigError(f'physics_step must be > 0, got {self.physics_step}')
+        ratio = self.control_period / self.physics_step
+        if self.control_period <= 0 or abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise SimConfigError(
+                f'control_period {self.control_period} must be a positive whole multiple of '
+                f'physics_step {self.physics_step}'
+            )
+        n = len(self.arm_joints)
+        object.__setattr__(self, 'arm_joints', tuple(self.arm_joints))
+        object.__setattr__(self, 'initial_arm', _tuple(self.initial_arm, n, 'initial_arm'))
+        object.__setattr__(self, 'arm_kv', _tuple(self.arm_kv, n, 'arm_kv'))
+        object.__setattr__(self, 'arm_ki', _tuple(self.arm_ki, n, 'arm_ki'))
+        object.__setattr__(self, 'payload_offset', _tuple(self.payload_offset, 3, 'payload_offset'))
+        if min(self.arm_kv) < 0:
+            raise SimConfigError(f'arm_kv must be >= 0 N m s/rad, got {list(self.arm_kv)}')
+        if min(self.arm_ki) <= 0:
+            raise SimConfigError(f'arm_ki must be > 0 N m/rad, got {list(self.arm_ki)}')
+        if not (self.payload_mass >= 0 and math.isfinite(self.payload_mass)):
+            raise SimConfigError(f'payload_mass must be >= 0 kg, got {self.payload_mass}')
+        if self.payload_radius <= 0:
+            raise SimConfigError(f'payload_radius must be > 0, got {self.payload_radius}')
+        for name in ('settle_time', 'gyro_noise', 'accel_noise'):
+            if not getattr(self, name) >= 0:
+                raise SimConfigError(f'{name} must be >= 0, got {getattr(self, name)}')
+
+    @property
+    def physics_steps(self) -> int:
+        """Physics steps per control period."""
+        return round(self.control_period / self.physics_step)
+
+    @classmethod
+    def from_parameters(cls, params: Mapping[str, object]) -> WorldConfig:
+        """Config from flat ROS parameters (config/robot.yaml + config/sim.yaml, maps as dotted
+        names such as ``hold_gains.knee_pitch``); a missing one keeps its default, other keys
+        are ignored. ``sim_node`` and the in-process batch runner both build the world this way.
+        """
+        defaults = cls()
+        values: dict[str, object] = {}
+        for name in PARAMETER_SCALARS:
+            if name in params:
+                values[name] = _convert(name, type(getattr(defaults, name)), params[name])
+        for name in (*PARAMETER_VECTORS, 'arm_joints'):
+            if name in params:
+                values[name] = _convert(name, tuple, params[name])
+        for name in ('base_link', 'control_period'):
+            if name in params:
+                values[name] = _convert(name, type(getattr(defaults, name)), params[name])
+        for name in PARAMETER_MAPS:
+            values[name] = {
+                key: _map_value(f'{name}.{key}', params.get(f'{name}.{key}', default))
+                for key, default in getattr(defaults, name).items()
+            }
+        return cls(**values)

@@ -1,0 +1,63 @@
+"""Upper-body angular momentum: what ``/torso/angular_momentum`` carries (no ROS in this module).
+
+The upper body is the subtree of the model rooted at the ``torso`` link: torso, head, both arms
+with their tool flanges, and the payload. Its angular momentum about the torso link frame's origin
+``o`` (a point moving with the torso), in world-aligned axes, with absolute (world) velocities::
+
+    L = sum_i [ R_i I_i R_i^T omega_i + m_i (c_i - o) x v_i ]     [N m s]
+
+with, for link ``i``: mass ``m_i``, principal inertia ``I_i`` about its centre of mass in its
+inertial frame of world orientation ``R_i``, world position ``c_i`` and world velocity ``v_i`` of
+its centre of mass and world angular velocity ``omega_i``. This is the paper's "angular momentum at
+the torso" whose Y (pitch) component feeds the Fuzzy-PI law (eq. 15, e_h,y).
+
+:func:`momentum_about` is the sum; :func:`link_bodies` reads its per-link inputs from a PyBullet
+body. The kinematic mock plant computes the same quantity with Pinocchio
+(:meth:`fuzzypi_sim.kinematic.KinematicArm.upper_body_momentum`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pybullet as pb
+
+
+def momentum_about(
+    point: np.ndarray,
+    mass: np.ndarray,
+    inertia: np.ndarray,
+    com: np.ndarray,
+    rot: np.ndarray,
+    v: np.ndarray,
+    w: np.ndarray,
+) -> np.ndarray:
+    """Angular momentum of rigid bodies about ``point`` in world axes (see module docstring).
+
+    Shapes: mass (n,), inertia (n, 3) principal moments, com/v/w (n, 3) world, rot (n, 3, 3)
+    world orientation of each inertial frame.
+    """
+    spin = np.einsum('nij,nj,nkj,nk->ni', rot, inertia, rot, w)
+    orbit = np.cross(com - point, mass[:, None] * v)
+    return (spin + orbit).sum(axis=0)
+
+
+def link_bodies(
+    body: int, links: Sequence[int], client: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(com, rot, v, w)`` of ``links`` of a PyBullet ``body``, the inputs of
+    :func:`momentum_about`: centre-of-mass positions, inertial-frame orientations, centre-of-mass
+    velocities and angular velocities, all in world."""
+    states = pb.getLinkStates(
+        body,
+        links,
+        computeLinkVelocity=1,
+        computeForwardKinematics=1,
+        physicsClientId=client,
+    )
+    com = np.array([s[0] for s in states])
+    rot = np.array([pb.getMatrixFromQuaternion(s[1]) for s in states]).reshape(-1, 3, 3)
+    v = np.array([s[6] for s in states])
+    w = np.array([s[7] for s in states])
+    return com, rot, v, w

@@ -1,0 +1,55 @@
+"""What a plant is and what it reports: :class:`Plant` and :class:`WorldState` (no ROS, no physics).
+
+The PyBullet :class:`~fuzzypi_sim.world.HumanoidWorld` and the kinematic
+:class:`~fuzzypi_sim.kinematic.KinematicArm` both satisfy :class:`Plant`: a driver node steps
+either and publishes the :class:`WorldState` it returns.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from fuzzypi_common.frames import torso_pitch
+
+
+@dataclass(frozen=True)
+class WorldState:
+    """One snapshot, all in SI units; world frame is REP-103 (x forward, y left, z up)."""
+
+    step: int  # control step k
+    time: float  # sim time t_k = k * control_period [s]
+    joint_names: tuple[str, ...]  # every movable joint, model order
+    positions: np.ndarray  # [rad]
+    velocities: np.ndarray  # [rad/s]
+    efforts: np.ndarray  # torque applied in the last physics step [N m]
+    torso_position: np.ndarray  # torso link frame origin in world [m]
+    torso_orientation: np.ndarray  # quaternion (x, y, z, w), torso frame in world
+    imu_angular_velocity: np.ndarray  # torso angular velocity in the torso frame [rad/s]
+    imu_linear_acceleration: np.ndarray  # specific force in the torso frame [m/s^2]
+    angular_momentum: np.ndarray  # upper body about the torso origin, world axes [N m s]
+    fallen: bool
+
+    @property
+    def torso_pitch(self) -> float:
+        """Forward lean of the torso [rad]: :func:`fuzzypi_common.frames.torso_pitch`."""
+        x, y, z, w = (float(c) for c in self.torso_orientation)
+        return float(torso_pitch(x, y, z, w))
+
+    def position_of(self, names: Sequence[str]) -> np.ndarray:
+        index = {n: i for i, n in enumerate(self.joint_names)}
+        return self.positions[[index[n] for n in names]]
+
+
+class Plant(Protocol):
+    """What a driver node steps: one control period per :meth:`step`."""
+
+    joint_names: tuple[str, ...]
+    velocity_limits: np.ndarray  # of the arm joints, arm_joints order [rad/s]
+
+    def reset(self) -> WorldState: ...
+    def step(self, arm_velocity_command: np.ndarray) -> WorldState: ...
+    def state(self) -> WorldState: ...
+    def close(self) -> None: ...
