@@ -31,7 +31,8 @@ def ros_params(name: str, node: str) -> dict:
 
 def run(mode: str, payload: float) -> np.ndarray:
     pb = pytest.importorskip('pybullet')
-    from fuzzypi_control.controllers import EndEffectorController, config_from_parameters
+    from fuzzypi_control.config import config_from_parameters
+    from fuzzypi_control.controllers import EndEffectorController
     from fuzzypi_control.ik import IKConfig, IKSolver
     from fuzzypi_control.kinematics import ArmKinematics
     from fuzzypi_sim.world import HumanoidWorld, WorldConfig

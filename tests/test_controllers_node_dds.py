@@ -95,10 +95,8 @@ def stamp_k(msg) -> float:
 
 def reference_controller():
     """The same core, in-process, with the node's parameter file: the numbers must agree."""
-    from fuzzypi_control.controllers import (
-        EndEffectorController,
-        config_from_parameters,
-    )
+    from fuzzypi_control.config import config_from_parameters
+    from fuzzypi_control.controllers import EndEffectorController
     from fuzzypi_experiments.params import node_parameters
 
     files = [CONFIG / 'robot.yaml', CONFIG / 'fuzzy_pi.yaml']  # what the node is started with

@@ -10,14 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from fuzzypi_control.controllers import (
-    AntiWindup,
-    ControllerConfigError,
-    EndEffectorController,
-    Mode,
-    Status,
-    config_from_parameters,
-)
+from fuzzypi_control.config import config_from_parameters
+from fuzzypi_control.controllers import AntiWindup, EndEffectorController, Mode, Status
+from fuzzypi_control.errors import ControllerConfigError
 from fuzzypi_control.fuzzy import scheduler_from_dict
 from fuzzypi_experiments.params import node_parameters
 
@@ -320,7 +315,7 @@ def test_config_is_a_frozen_value_usable_directly():
     ('overrides', 'match'),
     [
         ({'kp': None}, r'^kp: missing'),
-        ({'ki': [1.0, 0.3]}, r'^ki: expected 3 gains'),
+        ({'ki': [1.0, 0.3]}, r'^ki: expected 3 values'),
         ({'kp': [1.0, -1.0, 1.0]}, r'^kp\[1\]: expected a finite number >= 0'),
         ({'mode': 'pid'}, r"^mode: 'pid' is not one of \['pi', 'fuzzy_pi'\]"),
         ({'anti_windup': 'magic'}, r'^anti_windup: '),

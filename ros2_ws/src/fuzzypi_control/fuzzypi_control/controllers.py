@@ -5,9 +5,8 @@ the same numbers.
 
 API
 ---
-``config = config_from_parameters(params)``: ``params`` is the flat mapping of fuzzy_pi_node's ROS
-parameters (``config/fuzzy_pi.yaml``; ``rules_path`` and ``trajectory_path`` are read from
-files, relative paths against ``FUZZYPI_ROOT``). Raises ``ControllerConfigError`` naming the key.
+``config``: a :class:`ControllerConfig`, normally from fuzzy_pi_node's parameters through
+``fuzzypi_control.config.config_from_parameters`` (the schema, validation and file reading).
 
 ``ctrl = EndEffectorController(config)``;
 ``out = ctrl.update(stamp_s, ee_position_world (3,), momentum_world (3,)) -> ControlOutput``:
@@ -48,28 +47,21 @@ gain that can ring at half the control rate on the simulated humanoid; the filte
 from __future__ import annotations
 
 import math
-import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import Enum, IntEnum
-from pathlib import Path
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
-import yaml
 
-from fuzzypi_control.fuzzy import SET_NAMES, FuzzyConfigError, GainScheduler, scheduler_from_dict
-from fuzzypi_control.trajectory import MinimumJerkTrajectory, TrajectoryError, trajectory_from_dict
+from fuzzypi_control.fuzzy import SET_NAMES, ErrorSignal, GainScheduler, MomentumSignal
+from fuzzypi_control.trajectory import MinimumJerkTrajectory
 
 Vec3 = tuple[float, float, float]
 AXES = ('x', 'y', 'z')
 MOMENTUM_AXIS = 1  # world Y: the pitch axis of eq. (15)
 _ZERO5 = (0.0,) * 5
 _ZERO25 = (0.0,) * 25
-
-
-class ControllerConfigError(ValueError):
-    """A controller parameter that cannot be used; the message starts with its key."""
 
 
 class Mode(str, Enum):
@@ -83,19 +75,6 @@ class AntiWindup(str, Enum):
     BACK_CALCULATION = 'back_calculation'
 
 
-class ErrorSignal(str, Enum):
-    ERROR = 'error'
-    ERROR_CHANGE = 'error_change'
-    POSITION_CHANGE = 'position_change'
-
-
-class MomentumSignal(str, Enum):
-    MOMENTUM_CHANGE = 'momentum_change'
-    MOMENTUM_RATE = 'momentum_rate'
-    MOMENTUM = 'momentum'
-    NONE = 'none'  # held at 0 (ZO): an ablation, what the error alone schedules
-
-
 class Status(IntEnum):
     OK = 0
     RECOMPUTED = 1  # same stamp as the last step: recomputed from the state before it
@@ -105,21 +84,22 @@ class Status(IntEnum):
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Everything the controller needs; build with ``config_from_parameters`` or directly."""
+    """Everything the control law needs, validated (``fuzzypi_control.config`` builds it; the
+    parameter defaults, units and bounds live in ``config.FuzzyPIParameters``)."""
 
     trajectory: MinimumJerkTrajectory
     scheduler: GainScheduler
-    mode: Mode = Mode.FUZZY_PI
-    kp: Vec3 = (1.0, 1.0, 1.0)  # [1/s], paper section 5
-    ki: Vec3 = (1.0, 0.3, 0.5)  # [1/s^2], paper section 5
-    anti_windup: AntiWindup = AntiWindup.CLAMPING
-    back_calculation_gain: float = 1.0  # [1/s]
-    integral_limit: float = 0.0  # [m*s] per axis, 0 = no bound
-    speed_limit: float = 0.5  # [m/s] Cartesian norm, 0 = no limit
-    feedforward: bool = False
-    error_signal: ErrorSignal = ErrorSignal.ERROR
-    momentum_signal: MomentumSignal = MomentumSignal.MOMENTUM_CHANGE
-    momentum_filter_tau: float = 0.0  # [s] low-pass on s_dot, 0 = none (the paper)
+    mode: Mode
+    kp: Vec3  # [1/s]
+    ki: Vec3  # [1/s^2]
+    anti_windup: AntiWindup
+    back_calculation_gain: float  # [1/s]
+    integral_limit: float  # [m*s] per axis, 0 = no bound
+    speed_limit: float  # [m/s] Cartesian norm, 0 = no limit
+    feedforward: bool
+    error_signal: ErrorSignal
+    momentum_signal: MomentumSignal
+    momentum_filter_tau: float  # [s] low-pass on s_dot, 0 = none (the paper)
 
 
 class AxisState(NamedTuple):
@@ -247,55 +227,25 @@ class EndEffectorController:
         desired = [s + o for s, o in zip(start, offset, strict=True)]
         e = [d - m for d, m in zip(desired, x, strict=True)]
         de = [0.0] * 3 if first else [a - b for a, b in zip(e, base.error, strict=True)]
-        dx = [0.0] * 3 if first else [a - b for a, b in zip(x, base.position, strict=True)]
         h_y = h[MOMENTUM_AXIS]
-        dh = 0.0 if first else h_y - base.momentum
-
         # s_dot is computed (and filtered) in both modes: PI runs log the same disturbance signal.
-        if cfg.momentum_signal is MomentumSignal.MOMENTUM_CHANGE:
-            s_dot = dh
-        elif cfg.momentum_signal is MomentumSignal.MOMENTUM_RATE:
-            s_dot = dh / dt if dt > 0.0 else 0.0
-        elif cfg.momentum_signal is MomentumSignal.MOMENTUM:
-            s_dot = h_y
-        else:
-            s_dot = 0.0
-        tau_f = cfg.momentum_filter_tau
-        if tau_f > 0.0 and not first:
-            s_dot = base.s_dot + dt / (tau_f + dt) * (s_dot - base.s_dot)
+        s_dot = momentum_input(cfg, base, h_y, dt)
 
         kp, ki = list(cfg.kp), list(cfg.ki)
         diag = [(_ZERO5, _ZERO5, _ZERO25)] * 3
         adaptive = cfg.mode is Mode.FUZZY_PI
         if adaptive:
-            s = {
-                ErrorSignal.ERROR: e,
-                ErrorSignal.ERROR_CHANGE: de,
-                ErrorSignal.POSITION_CHANGE: dx,
-            }[cfg.error_signal]
-            sched = cfg.scheduler.evaluate(s[0], s[2], s_dot)
-            kp[0], ki[0], kp[2], ki[2] = sched.kp_x, sched.ki_x, sched.kp_z, sched.ki_z
-            diag[0] = sched.x[1:]
-            diag[2] = sched.z[1:]
+            dx = [0.0] * 3 if first else [a - b for a, b in zip(x, base.position, strict=True)]
+            s = error_input(cfg.error_signal, e, de, dx)
+            diag[0], diag[2] = scheduled_gains(cfg.scheduler, s, s_dot, kp, ki)
 
         ff = list(v_desired) if cfg.feedforward else [0.0] * 3
         prev_i = (0.0, 0.0, 0.0) if first else base.integral
         integral = [self._bound(i + err * dt) for i, err in zip(prev_i, e, strict=True)]
-        raw = [kp[i] * e[i] + ki[i] * integral[i] + ff[i] for i in range(3)]
+        raw = pi_law(kp, ki, e, integral, ff)
         cmd = _limit(raw, cfg.speed_limit)
-        if cmd is not raw and cfg.anti_windup is AntiWindup.CLAMPING:
-            # Conditional integration: no integration where it would push further into the limit.
-            for i in range(3):
-                if e[i] * raw[i] > 0.0:
-                    integral[i] = prev_i[i]
-            raw = [kp[i] * e[i] + ki[i] * integral[i] + ff[i] for i in range(3)]
-            cmd = _limit(raw, cfg.speed_limit)
-        elif cmd is not raw and cfg.anti_windup is AntiWindup.BACK_CALCULATION:
-            for i in range(3):
-                if ki[i] > 0.0:
-                    integral[i] = self._bound(
-                        integral[i] + dt * cfg.back_calculation_gain * (cmd[i] - raw[i]) / ki[i]
-                    )
+        if cmd is not raw:
+            raw, cmd = self._anti_windup(kp, ki, e, integral, prev_i, ff, raw, cmd, dt)
 
         axes = tuple(
             AxisState(
@@ -331,11 +281,97 @@ class EndEffectorController:
         mem = _Memory(stamp, t0, start, x, tuple(e), tuple(integral), h_y, s_dot)  # type: ignore[arg-type]
         return out, mem
 
+    def _anti_windup(
+        self,
+        kp: list[float],
+        ki: list[float],
+        e: list[float],
+        integral: list[float],
+        prev_i: Sequence[float],
+        ff: list[float],
+        raw: list[float],
+        cmd: list[float],
+        dt: float,
+    ) -> tuple[list[float], list[float]]:
+        """The integral in a step where the speed limit clipped ``raw`` to ``cmd`` (in place).
+
+        ``clamping``: conditional integration, no integration on an axis whose error would push
+        the command further into the limit; ``back_calculation``: the integral bleeds towards
+        the saturated command; ``none``: unchanged. Returns the (raw, limited) command.
+        """
+        cfg = self.config
+        if cfg.anti_windup is AntiWindup.CLAMPING:
+            for i in range(3):
+                if e[i] * raw[i] > 0.0:
+                    integral[i] = prev_i[i]
+            raw = pi_law(kp, ki, e, integral, ff)
+            return raw, _limit(raw, cfg.speed_limit)
+        if cfg.anti_windup is AntiWindup.BACK_CALCULATION:
+            for i in range(3):
+                if ki[i] > 0.0:
+                    integral[i] = self._bound(
+                        integral[i] + dt * cfg.back_calculation_gain * (cmd[i] - raw[i]) / ki[i]
+                    )
+        return raw, cmd
+
     def _bound(self, value: float) -> float:
         lim = self.config.integral_limit
         if lim > 0.0:
             return -lim if value < -lim else lim if value > lim else value
         return value
+
+
+def momentum_input(cfg: ControllerConfig, base: _Memory | None, h_y: float, dt: float) -> float:
+    """s-dot of the fuzzy rules: eq. (15), the change of H_y per step (or the configured signal),
+    through the first-order low-pass ``y += dt / (tau + dt) * (s_dot - y)`` when tau > 0."""
+    first = base is None
+    dh = 0.0 if base is None else h_y - base.momentum
+    signal = cfg.momentum_signal
+    if signal is MomentumSignal.MOMENTUM_CHANGE:
+        s_dot = dh
+    elif signal is MomentumSignal.MOMENTUM_RATE:
+        s_dot = dh / dt if dt > 0.0 else 0.0
+    elif signal is MomentumSignal.MOMENTUM:
+        s_dot = h_y
+    else:
+        s_dot = 0.0
+    tau_f = cfg.momentum_filter_tau
+    if tau_f > 0.0 and not first:
+        s_dot = base.s_dot + dt / (tau_f + dt) * (s_dot - base.s_dot)  # type: ignore[union-attr]
+    return s_dot
+
+
+def error_input(
+    signal: ErrorSignal, e: list[float], de: list[float], dx: list[float]
+) -> list[float]:
+    """s of the fuzzy rules per axis: the position error (default), its change, or eq. (14)."""
+    if signal is ErrorSignal.ERROR:
+        return e
+    if signal is ErrorSignal.ERROR_CHANGE:
+        return de
+    return dx
+
+
+def scheduled_gains(
+    scheduler: GainScheduler, s: list[float], s_dot: float, kp: list[float], ki: list[float]
+) -> tuple[tuple, tuple]:
+    """Eqs. (9)-(12): Kp, Ki of X and Z by fuzzy inference, written into ``kp``/``ki``.
+
+    Returns the X and Z diagnostics (memberships of s and s-dot, rule strengths)."""
+    sched = scheduler.evaluate(s[0], s[2], s_dot)
+    kp[0], ki[0], kp[2], ki[2] = sched.kp_x, sched.ki_x, sched.kp_z, sched.ki_z
+    return sched.x[1:], sched.z[1:]
+
+
+def pi_law(
+    kp: Sequence[float],
+    ki: Sequence[float],
+    e: Sequence[float],
+    integral: Sequence[float],
+    ff: Sequence[float],
+) -> list[float]:
+    """Eq. (8) / (13) per axis: ``u = Kp e + Ki integral(e)`` (+ the optional feed-forward)."""
+    return [kp[i] * e[i] + ki[i] * integral[i] + ff[i] for i in range(3)]
 
 
 def _limit(u: list[float], speed_limit: float) -> list[float]:
@@ -377,110 +413,4 @@ def _zero_axis(name: str) -> AxisState:
         0.0,
         0.0,
         False,
-    )
-
-
-# ----------------------------------------------------------------------------- configuration
-
-
-def resolve_path(path: str | os.PathLike[str]) -> Path:
-    """Absolute as is; relative against FUZZYPI_ROOT (scripts/env.sh), else the cwd."""
-    p = Path(path)
-    return p if p.is_absolute() else Path(os.environ.get('FUZZYPI_ROOT', '.')) / p
-
-
-def _required(params: Mapping[str, Any], key: str) -> Any:
-    if key not in params or params[key] is None:
-        raise ControllerConfigError(f'{key}: missing')
-    return params[key]
-
-
-def _number(value: Any, key: str, *, minimum: float = -math.inf, inclusive: bool = True) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ControllerConfigError(f'{key}: expected a number, got {value!r}')
-    v = float(value)
-    if not math.isfinite(v) or v < minimum or (v == minimum and not inclusive):
-        bound = '>=' if inclusive else '>'
-        raise ControllerConfigError(f'{key}: expected a finite number {bound} {minimum}, got {v}')
-    return v
-
-
-def _gains(params: Mapping[str, Any], key: str) -> Vec3:
-    value = _required(params, key)
-    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or len(value) != 3:
-        raise ControllerConfigError(f'{key}: expected 3 gains [x, y, z], got {value!r}')
-    return tuple(_number(v, f'{key}[{i}]', minimum=0.0) for i, v in enumerate(value))  # type: ignore[return-value]
-
-
-def _choice(enum: type[Enum], value: Any, key: str) -> Any:
-    try:
-        return enum(value)
-    except ValueError:
-        raise ControllerConfigError(
-            f'{key}: {value!r} is not one of {[m.value for m in enum]}'
-        ) from None
-
-
-def _load_yaml(params: Mapping[str, Any], key: str) -> Any:
-    path = resolve_path(str(_required(params, key)))
-    try:
-        return yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ControllerConfigError(f'{key}: cannot read {path}: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise ControllerConfigError(f'{key}: {path} is not valid YAML: {exc}') from None
-
-
-def config_from_parameters(params: Mapping[str, Any]) -> ControllerConfig:
-    """Validate fuzzy_pi_node's flat parameters and load the files they name.
-
-    Required: ``mode``, ``kp``, ``ki``, ``rules_path``, ``trajectory_path``. Optional (defaults
-    of ``ControllerConfig``): ``anti_windup``, ``back_calculation_gain``, ``integral_limit``,
-    ``speed_limit``, ``feedforward``, ``momentum_input`` (overrides ``inputs.s_dot.signal`` of
-    the rules file when not empty).
-    """
-    rules = _load_yaml(params, 'rules_path')
-    try:
-        scheduler = scheduler_from_dict(rules)
-    except FuzzyConfigError as exc:
-        raise ControllerConfigError(f'rules_path: {exc}') from None
-    inputs = rules.get('inputs', {}) if isinstance(rules, Mapping) else {}
-    error_signal = _choice(
-        ErrorSignal, inputs.get('s', {}).get('signal', 'error'), 'rules_path: inputs.s.signal'
-    )
-    # `momentum_input` (a node parameter, '' = the rules file's choice) exists for ablations:
-    # `none` holds the momentum input at ZO with everything else unchanged.
-    momentum_override = params.get('momentum_input', '') or ''
-    momentum_signal = _choice(
-        MomentumSignal,
-        momentum_override or inputs.get('s_dot', {}).get('signal', 'momentum_change'),
-        'momentum_input' if momentum_override else 'rules_path: inputs.s_dot.signal',
-    )
-    try:
-        trajectory = trajectory_from_dict(_load_yaml(params, 'trajectory_path'))
-    except TrajectoryError as exc:
-        raise ControllerConfigError(f'trajectory_path: {exc}') from None
-    feedforward = params.get('feedforward', False)
-    if not isinstance(feedforward, bool):
-        raise ControllerConfigError(f'feedforward: expected true or false, got {feedforward!r}')
-    return ControllerConfig(
-        trajectory=trajectory,
-        scheduler=scheduler,
-        mode=_choice(Mode, _required(params, 'mode'), 'mode'),
-        kp=_gains(params, 'kp'),
-        ki=_gains(params, 'ki'),
-        anti_windup=_choice(AntiWindup, params.get('anti_windup', 'clamping'), 'anti_windup'),
-        back_calculation_gain=_number(
-            params.get('back_calculation_gain', 1.0), 'back_calculation_gain', minimum=0.0
-        ),
-        integral_limit=_number(params.get('integral_limit', 0.0), 'integral_limit', minimum=0.0),
-        speed_limit=_number(params.get('speed_limit', 0.5), 'speed_limit', minimum=0.0),
-        feedforward=feedforward,
-        error_signal=error_signal,
-        momentum_signal=momentum_signal,
-        momentum_filter_tau=_number(
-            inputs.get('s_dot', {}).get('filter_time_constant', 0.0),
-            'rules_path: inputs.s_dot.filter_time_constant',
-            minimum=0.0,
-        ),
     )

@@ -19,13 +19,11 @@ import rclpy
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.node import Node
 
+from fuzzypi_control.errors import ExecutorChoiceError
+
 EXECUTOR_ENV = 'FUZZYPI_EXECUTOR'
 EXECUTOR_CHOICES = ('single', 'events')
 SPIN_TIMEOUT = 0.1  # s: the longest a Ctrl-C waits with the EventsExecutor
-
-
-class ExecutorChoiceError(ValueError):
-    """``FUZZYPI_EXECUTOR`` names no executor we know."""
 
 
 def executor_choice() -> str:

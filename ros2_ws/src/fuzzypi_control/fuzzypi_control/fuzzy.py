@@ -26,8 +26,14 @@ API
 (outputs plus memberships and the 5x5 firing strengths, row-major ``[j * 5 + l]`` with j = s set,
 l = s-dot set, the layout of fuzzypi_msgs/FuzzyPIAxis.rule_strength).
 ``GainScheduler`` holds the X and Z engines that share the s-dot input and returns all four
-gains (Kp_x, Ki_x, Kp_z, Ki_z) in one call. ``scheduler_from_dict`` builds it from the mapping
-of ``config/fuzzy_rules.yaml`` and raises ``FuzzyConfigError`` naming the offending key.
+gains (Kp_x, Ki_x, Kp_z, Ki_z) in one call.
+
+The rules file
+--------------
+``rule_base_from_dict`` reads the whole of ``config/fuzzy_rules.yaml`` (its one schema): the
+scheduler (``scheduler_from_dict``: ``set_names``, ``conjunction``, ``rules``, the universes and
+``outputs``) and which signals feed it (``inputs.s.signal``, ``inputs.s_dot.signal``,
+``inputs.s_dot.filter_time_constant``). Errors are ``FuzzyConfigError`` naming the key.
 """
 
 from __future__ import annotations
@@ -36,15 +42,14 @@ import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from enum import Enum
 from typing import Any, NamedTuple
+
+from fuzzypi_control.errors import FuzzyConfigError
 
 SET_NAMES = ('NL', 'NS', 'ZO', 'PS', 'PL')
 N_SETS = 5
 CONJUNCTIONS = ('min', 'product')
-
-
-class FuzzyConfigError(ValueError):
-    """A fuzzy rule base, universe or singleton table that cannot be used; names the key."""
 
 
 @dataclass(frozen=True)
@@ -298,11 +303,11 @@ def variable_from_dict(name: str, spec: Any, key: str) -> FuzzyVariable:
         if isinstance(spec, Sequence) and not isinstance(spec, str) and len(spec) == 2:
             return FuzzyVariable.uniform(name, float(spec[0]), float(spec[1]))
     except FuzzyConfigError as exc:
-        raise FuzzyConfigError(f'{key}: {exc}') from None
+        raise FuzzyConfigError(f'{key}: {exc}') from exc
     except (TypeError, ValueError) as exc:
         raise FuzzyConfigError(
             f'{key}: not a universe [lo, hi] or {{peaks: [...]}}: {exc}'
-        ) from None
+        ) from exc
     raise FuzzyConfigError(
         f'{key}: expected a universe [lo, hi] or {{peaks: [5 values]}}, got {spec!r}'
     )
@@ -338,3 +343,64 @@ def scheduler_from_dict(cfg: Mapping[str, Any]) -> GainScheduler:
         }
         engines[axis] = FuzzyEngine(s, s_dot, rules, outs, conjunction, set_names)
     return GainScheduler(engines['x'], engines['z'])
+
+
+class ErrorSignal(str, Enum):
+    """What s (Table 1's columns) is, per axis."""
+
+    ERROR = 'error'  # e = desired - measured [m]
+    ERROR_CHANGE = 'error_change'  # e(t) - e(t-1) [m per step]
+    POSITION_CHANGE = 'position_change'  # x_e(t) - x_e(t-1) [m per step]: eq. (14) literally
+
+
+class MomentumSignal(str, Enum):
+    """What s-dot (Table 1's rows) is, from the torso angular momentum about world Y."""
+
+    MOMENTUM_CHANGE = 'momentum_change'  # H_y(t) - H_y(t-1) [N m s per step]: eq. (15)
+    MOMENTUM_RATE = 'momentum_rate'  # the same divided by dt [N m]
+    MOMENTUM = 'momentum'  # H_y(t) [N m s]
+    NONE = 'none'  # held at 0 (ZO): an ablation, what the error alone schedules
+
+
+@dataclass(frozen=True)
+class RuleBase:
+    """Everything ``config/fuzzy_rules.yaml`` says: the scheduler and the signals that feed it."""
+
+    scheduler: GainScheduler
+    error_signal: ErrorSignal = ErrorSignal.ERROR
+    momentum_signal: MomentumSignal = MomentumSignal.MOMENTUM_CHANGE
+    momentum_filter_tau: float = 0.0  # [s] first-order low-pass on s-dot, 0 = none (the paper)
+
+    @property
+    def centre_gains(self) -> tuple[float, float, float, float]:
+        """(Kp_x, Ki_x, Kp_z, Ki_z) of the ZO output set: the gains where every rule says ZO."""
+        zo = N_SETS // 2  # the middle set (ZO in Table 1's names)
+        x, z = self.scheduler.x.singletons, self.scheduler.z.singletons
+        return x['kp'][zo], x['ki'][zo], z['kp'][zo], z['ki'][zo]
+
+
+def _enum(enum: type[Enum], value: Any, key: str) -> Any:
+    try:
+        return enum(value)
+    except ValueError as exc:
+        raise FuzzyConfigError(f'{key}: {value!r} is not one of {[m.value for m in enum]}') from exc
+
+
+def rule_base_from_dict(cfg: Mapping[str, Any]) -> RuleBase:
+    """The whole rules file: ``scheduler_from_dict`` plus ``inputs.{s,s_dot}.signal`` and
+    ``inputs.s_dot.filter_time_constant`` [s, >= 0]."""
+    scheduler = scheduler_from_dict(cfg)
+    inputs = _get(cfg, 'inputs', '')
+    s_in = _get(inputs, 's', 'inputs')
+    s_dot_in = _get(inputs, 's_dot', 'inputs')
+    tau = s_dot_in.get('filter_time_constant', 0.0)
+    if isinstance(tau, bool) or not isinstance(tau, (int, float)) or not math.isfinite(tau):
+        raise FuzzyConfigError(f'inputs.s_dot.filter_time_constant: expected seconds, got {tau!r}')
+    if tau < 0:
+        raise FuzzyConfigError(f'inputs.s_dot.filter_time_constant: must be >= 0, got {tau}')
+    return RuleBase(
+        scheduler,
+        _enum(ErrorSignal, s_in.get('signal', 'error'), 'inputs.s.signal'),
+        _enum(MomentumSignal, s_dot_in.get('signal', 'momentum_change'), 'inputs.s_dot.signal'),
+        float(tau),
+    )

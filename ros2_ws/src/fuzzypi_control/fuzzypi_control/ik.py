@@ -43,6 +43,8 @@ from typing import Literal
 
 import numpy as np
 
+from fuzzypi_control.errors import IKConfigError, IKInputError
+
 from .kinematics import ArmKinematics, KinematicsError
 
 __all__ = [
@@ -63,14 +65,6 @@ __all__ = [
 
 
 _EPS = float(np.finfo(float).eps)
-
-
-class IKConfigError(ValueError):
-    """An ``IKConfig`` value that cannot work; the message names the parameter."""
-
-
-class IKInputError(ValueError):
-    """A state or command the solver refuses (wrong size, NaN, bad dt)."""
 
 
 class IKStatus(IntEnum):

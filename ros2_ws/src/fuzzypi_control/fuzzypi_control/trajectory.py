@@ -23,11 +23,9 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from fuzzypi_control.errors import TrajectoryError
+
 Vec3 = tuple[float, float, float]
-
-
-class TrajectoryError(ValueError):
-    """A waypoint list that cannot be used; names the key."""
 
 
 @dataclass(frozen=True)
@@ -96,7 +94,7 @@ def trajectory_from_dict(cfg: Mapping[str, Any]) -> MinimumJerkTrajectory:
             time = float(wp['time'])
             offset = tuple(float(v) for v in wp['offset'])
         except (TypeError, ValueError) as exc:
-            raise TrajectoryError(f'waypoints[{i}]: not numbers: {exc}') from None
+            raise TrajectoryError(f'waypoints[{i}]: not numbers: {exc}') from exc
         if len(offset) != 3:
             raise TrajectoryError(f'waypoints[{i}].offset: need 3 values [m], got {len(offset)}')
         points.append(Waypoint(time, offset))  # type: ignore[arg-type]

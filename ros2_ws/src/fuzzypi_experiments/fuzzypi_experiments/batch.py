@@ -1,20 +1,15 @@
 """The experiment in one process: the same core classes as the graph, no ROS in between.
 
-One control step k here is exactly what the lockstep graph does with step k:
+One control step k here is exactly what the lockstep graph does with step k: the world's state k
+(``HumanoidWorld.state()``), stamped ``k * control_period`` in integer ns, goes through
+``fuzzypi_control.control_step.ControlStep`` - the very ``IKStep`` and ``ControllerStep`` that
+``ik_node`` and ``fuzzy_pi_node`` run, with the values their messages would carry - and its joint
+velocities through what ``sim_node`` does with ``/arm_controller/commands`` (``check_command``,
+then ``HumanoidWorld.step``).
 
-1. the world's state k (``HumanoidWorld.state()``), stamped ``k * control_period`` in integer ns;
-2. what ``ik_node`` does with ``/joint_states`` + ``/torso/pose``: arm joints by name, torso
-   transform from its position and quaternion, end-effector position ``T_wt @ fk(q)``;
-3. what ``fuzzy_pi_node`` does with ``/ee/pose`` + ``/torso/angular_momentum``:
-   ``EndEffectorController.update(stamp_ns * 1e-9, p, h)``;
-4. what ``ik_node`` does with ``/fuzzy_pi/cmd_vel``: world velocity into torso axes with the
-   torso orientation of the same step, ``IKSolver.solve(q, v, control_period)``;
-5. what ``sim_node`` does with ``/arm_controller/commands``: ``check_command`` against the
-   velocity limits, then ``HumanoidWorld.step``.
-
-Every value crosses the graph as an IEEE double (CDR float64) and every conversion above is the
-node's own, so a lockstep graph run and a batch run of the same case give identical numbers; the
-parameters come from the same YAML files through ``params.node_parameters``. The run ends as the
+Every value crosses the graph as an IEEE double (CDR float64), so a lockstep graph run and a
+batch run of the same case give identical numbers; the parameters come from the same YAML files
+through ``params.node_parameters``. The run ends as the
 graph's does: the sim stops after ``duration`` and the controller answers that last state too.
 
     batch_run [--only no_mass_pi] [--duration 10] [--out results/batch.json]
@@ -31,17 +26,31 @@ from collections.abc import Callable
 
 import numpy as np
 import yaml
-from fuzzypi_control.controllers import EndEffectorController, config_from_parameters
-from fuzzypi_control.ik import IKConfig, IKSolver
-from fuzzypi_control.kinematics import ArmKinematics, matrix_from_pose
+from fuzzypi_common.stamps import period_ns as stamps_period_ns
+from fuzzypi_common.stamps import seconds
+from fuzzypi_control.config import controller_step, ik_step
+from fuzzypi_control.control_step import ControlStep
 from fuzzypi_sim.commands import check_command
 from fuzzypi_sim.world import HumanoidWorld, WorldConfig
 
-from fuzzypi_experiments.analysis import RunSeries, mean_abs_deviation
+from fuzzypi_experiments.metrics import mean_abs_deviation
+from fuzzypi_experiments.runs import RunSeries
 from fuzzypi_experiments.experiment import Case, experiment_cases
 from fuzzypi_experiments.params import node_parameters, resolve_path
 
 ROBOT = 'config/robot.yaml'
+ROW_FIELDS = (
+    't',
+    'desired',
+    'measured',
+    'command',
+    'kp',
+    'ki',
+    'saturated',
+    'stamp',
+    'momentum',
+    'pitch',
+)
 NODE_FILES = {
     'sim_node': (ROBOT, 'config/sim.yaml'),
     'ik_node': (ROBOT, 'config/ik.yaml'),
@@ -72,48 +81,29 @@ def run_case(
         },
     )
 
-    kinematics = ArmKinematics.from_urdf(
-        resolve_path(ik['urdf_path']), ik['base_link'], ik['ee_link'], list(ik['arm_joints'])
-    )
-    solver = IKSolver(kinematics, IKConfig.from_mapping(ik))
-    controller = EndEffectorController(config_from_parameters(ctl))
-    dt = float(ik['control_period'])
-    period_ns = round(float(sim['control_period']) * 1e9)
-    stop_ns = round(float(duration) * 1e9)
+    control = ControlStep(ik_step(ik), controller_step(ctl))
+    period_ns = stamps_period_ns(sim['control_period'])
+    stop_ns = stamps_period_ns(duration)
 
-    rows: dict[str, list] = {
-        k: []
-        for k in (
-            't',
-            'desired',
-            'measured',
-            'command',
-            'kp',
-            'ki',
-            'saturated',
-            'stamp',
-            'momentum',
-            'pitch',
-        )
-    }
+    rows: dict[str, list] = {k: [] for k in ROW_FIELDS}
     with HumanoidWorld(WorldConfig.from_parameters(sim)) as world:
         limits = np.asarray(world.velocity_limits, dtype=float)
-        index = {name: i for i, name in enumerate(world.state().joint_names)}
-        arm = [index[j] for j in kinematics.joint_names]
         state = world.state()
         step = 0
         while True:
             stamp_ns = step * period_ns
-            q = np.array([float(state.positions[i]) for i in arm])
-            T_wt = matrix_from_pose(
+            h = [float(v) for v in state.angular_momentum]
+            result = control.step(
+                stamp_ns,
+                state.joint_names,
+                [float(v) for v in state.positions],
                 [float(v) for v in state.torso_position],
                 [float(v) for v in state.torso_orientation],
+                h,
             )
-            p = [float(v) for v in (T_wt @ kinematics.fk(q))[:3, 3]]
-            h = [float(v) for v in state.angular_momentum]
-            out = controller.update(stamp_ns * 1e-9, p, h)
+            out = result.output
             rows['t'].append(out.trajectory_time)
-            rows['stamp'].append(stamp_ns * 1e-9)
+            rows['stamp'].append(seconds(stamp_ns))
             rows['desired'].append([a.desired for a in out.axes])
             rows['measured'].append([a.measured for a in out.axes])
             rows['command'].append([a.command for a in out.axes])
@@ -124,13 +114,11 @@ def run_case(
             rows['pitch'].append(state.torso_pitch)
             if stamp_ns >= stop_ns or state.fallen:
                 break
-            v_world = np.array([float(v) for v in out.velocity])
-            result = solver.solve(q, T_wt[:3, :3].T @ v_world, dt)
-            check = check_command([float(v) for v in result.qdot], limits)
+            check = check_command(result.answer.qdot, limits)
             state = world.step(check.velocities)
             step += 1
             if progress is not None and step % 250 == 0:
-                progress(step * period_ns * 1e-9)
+                progress(seconds(step * period_ns))
     stamps = np.array(rows['stamp'])
     return RunSeries(
         name=case.name,

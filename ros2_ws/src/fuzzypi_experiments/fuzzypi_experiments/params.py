@@ -15,7 +15,7 @@ from collections.abc import Iterable, Mapping
 from typing import Any
 
 import yaml
-from fuzzypi_control.controllers import resolve_path  # the one rule for path parameters
+from fuzzypi_common.paths import resolve_path  # the one rule for path parameters
 
 
 class ParamsError(ValueError):

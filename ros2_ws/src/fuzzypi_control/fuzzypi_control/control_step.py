@@ -1,0 +1,271 @@
+"""One control step of the graph, without the graph: the one definition of it (ROS-free).
+
+The paper's block diagram (Fig. 2) as the graph runs it, for control step k::
+
+    joint state k + torso pose k ──IKStep──▶ end-effector pose k          (eq. 1, world frame)
+    end-effector pose k + torso momentum k ──ControllerStep──▶ command k  (eqs. 8-15, world frame)
+    command k ──IKStep──▶ joint velocities k                              (eqs. 4-7, torso axes)
+
+``IKStep`` is what ``ik_node`` does with ``/joint_states``, ``/torso/pose`` and
+``/fuzzy_pi/cmd_vel``; ``ControllerStep`` is what ``fuzzy_pi_node`` does with ``/ee/pose`` and
+``/torso/angular_momentum``. The nodes only turn messages into the plain values below and back;
+the in-process batch runner (``ControlStep``) and ``replay_check`` (the recorded messages) call
+the same methods, so all of them compute the same numbers, bit for bit. Values are Python floats
+(what a message field holds) and stamps integer nanoseconds.
+
+Lockstep rules, as the nodes have always kept them: every input is answered; a stamp equal to the
+last one is recomputed (the sim may resend a step), an older one is refused; a refused input is
+counted under its reason and, on the IK side, answered with a zero command so a lockstep driver
+never waits forever.
+"""
+
+from __future__ import annotations
+
+from collections import Counter, OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+import numpy as np
+from fuzzypi_common.stamps import seconds
+
+from fuzzypi_control.controllers import ControlOutput, EndEffectorController, Status
+from fuzzypi_control.errors import IKInputError, KinematicsError, RejectedInputError
+from fuzzypi_control.ik import IKResult, IKSolver
+from fuzzypi_control.kinematics import ArmKinematics, matrix_from_pose
+
+KEEP_STAMPS = 20  # joint states / torso poses kept for pairing by stamp
+
+
+def end_effector_pose(kinematics: ArmKinematics, q: np.ndarray, T_world_torso: np.ndarray):
+    """Eq. (1) in world: ``T_world_torso @ g_st(q)`` (4x4); the torso is the arm's base."""
+    return T_world_torso @ kinematics.fk(q)
+
+
+def torso_task_velocity(
+    T_world_torso: np.ndarray, linear: Sequence[float], angular: Sequence[float], full_pose: bool
+) -> np.ndarray:
+    """A world-frame command in the torso's axes, the frame the IK solves in (eq. 5's x-dot):
+    linear (3,) for the position task, [linear; angular] (6,) with ``full_pose``."""
+    R = T_world_torso[:3, :3].T  # world -> torso axes
+    v = R @ np.array(linear)
+    if full_pose:
+        v = np.concatenate([v, R @ np.array(angular)])
+    return v
+
+
+def arm_positions(names: Sequence[str], positions: Sequence[float], joints: Sequence[str]):
+    """The arm's joint positions (``joints`` order) out of a whole-body joint state, checked."""
+    if len(names) != len(positions):
+        raise RejectedInputError('joint state names/positions size mismatch')
+    index = {name: i for i, name in enumerate(names)}
+    if len(index) != len(names):
+        raise RejectedInputError('joint state with duplicate names')
+    missing = [j for j in joints if j not in index]
+    if missing:
+        raise RejectedInputError(f'joint state without {missing}')
+    q = np.array([positions[index[j]] for j in joints], float)
+    if not np.all(np.isfinite(q)):
+        raise RejectedInputError('non-finite arm joint position')
+    return q
+
+
+class Answer(NamedTuple):
+    """IKStep's answer to one command: what to publish, and why."""
+
+    qdot: list[float]  # rad/s, arm_joints order (zeros when refused)
+    result: IKResult | None  # None when refused
+    reason: str | None  # why it was refused
+
+
+@dataclass
+class IKStep:
+    """ik_node's core: states and torso poses paired by stamp, commands solved (eqs. 1-7)."""
+
+    kinematics: ArmKinematics
+    solver: IKSolver
+    world_frame: str
+    dt: float  # [s] the control period (robot.yaml): the IK's step
+    rejected: Counter[str] = field(default_factory=Counter)
+    _poses: OrderedDict[int, np.ndarray] = field(default_factory=OrderedDict)
+    _states: OrderedDict[int, np.ndarray] = field(default_factory=OrderedDict)
+    _awaiting_pose: set[int] = field(default_factory=set)  # states whose /ee/pose is not out yet
+    _last_state_stamp: int = -1
+    _last_cmd_stamp: int = -1
+
+    def joint_state(
+        self, stamp: int, names: Sequence[str], positions: Sequence[float]
+    ) -> np.ndarray | None:
+        """A joint state; the world end-effector pose (4x4) once its torso pose is in too.
+        Raises ``RejectedInputError`` (counted) for an input it refuses."""
+        try:
+            if stamp < self._last_state_stamp:
+                raise RejectedInputError('out-of-order joint state')
+            q = arm_positions(names, positions, self.kinematics.joint_names)
+        except RejectedInputError as exc:
+            self.rejected[str(exc)] += 1
+            raise
+        self._last_state_stamp = stamp
+        _remember(self._states, stamp, q)
+        self._awaiting_pose.add(stamp)
+        return self._pose_of(stamp)
+
+    def torso_pose(
+        self, stamp: int, frame_id: str, position: Sequence[float], orientation: Sequence[float]
+    ) -> np.ndarray | None:
+        """A torso pose (world); the world end-effector pose once its joint state is in too."""
+        try:
+            if frame_id not in ('', self.world_frame):
+                raise RejectedInputError(f'torso pose in frame {frame_id!r}')
+            T = matrix_from_pose(position, orientation)
+        except (KinematicsError, RejectedInputError) as exc:
+            reason = f'bad torso pose: {exc}'
+            self.rejected[reason] += 1
+            raise RejectedInputError(reason) from exc
+        _remember(self._poses, stamp, T)
+        return self._pose_of(stamp)
+
+    def command(
+        self, stamp: int, frame_id: str, linear: Sequence[float], angular: Sequence[float]
+    ) -> Answer:
+        """A world-frame Cartesian command -> joint velocities on the latest joint state."""
+        try:
+            if stamp < self._last_cmd_stamp:
+                raise RejectedInputError('out-of-order command')
+            if frame_id not in ('', self.world_frame):
+                raise RejectedInputError(
+                    f'command in frame {frame_id!r}, expected {self.world_frame!r}'
+                )
+            if not self._states:
+                raise RejectedInputError('command before any joint state')
+            self._last_cmd_stamp = stamp
+            state_stamp, q = next(reversed(self._states.items()))
+            T_wt = self._poses.get(state_stamp)
+            if T_wt is None and self._poses:
+                T_wt = next(reversed(self._poses.values()))  # realtime: the latest one
+            if T_wt is None:
+                raise RejectedInputError('command before any torso pose')
+            v = torso_task_velocity(T_wt, linear, angular, self.solver.config.full_pose)
+            result = self.solver.solve(q, v, self.dt)
+        except (RejectedInputError, IKInputError) as exc:
+            self.rejected[str(exc)] += 1
+            return Answer([0.0] * len(self.kinematics.joint_names), None, str(exc))
+        return Answer([float(v) for v in result.qdot], result, None)
+
+    def _pose_of(self, stamp: int) -> np.ndarray | None:
+        T_wt = self._poses.get(stamp)
+        q = self._states.get(stamp)
+        if T_wt is None or q is None or stamp not in self._awaiting_pose:
+            return None  # the other half of the pair is still on its way (or already answered)
+        self._awaiting_pose.discard(stamp)
+        if len(self._awaiting_pose) > KEEP_STAMPS:  # states whose pose never came
+            self._awaiting_pose = {s for s in self._awaiting_pose if s in self._states}
+        return end_effector_pose(self.kinematics, q, T_wt)
+
+
+@dataclass
+class ControllerStep:
+    """fuzzy_pi_node's core: end-effector pose and torso momentum paired by stamp (eqs. 8-15).
+
+    ``pose`` / ``momentum`` return the step's ``ControlOutput`` once both halves of a stamp are
+    in (None otherwise, or when the controller refused the pair as older than its last step).
+    ``warnings`` collects what the node should log (throttled) since it last looked."""
+
+    controller: EndEffectorController
+    max_pending: int = 20
+    unpaired: int = 0  # inputs dropped without a partner or older than the last step
+    warnings: list[str] = field(default_factory=list)
+    _poses: dict[int, tuple[float, float, float]] = field(default_factory=dict)
+    _momenta: dict[int, tuple[float, float, float]] = field(default_factory=dict)
+    _last_ns: int | None = None
+
+    @property
+    def rejected(self) -> int:
+        return self.unpaired + self.controller.rejected
+
+    def pose(self, stamp: int, position: Sequence[float]) -> ControlOutput | None:
+        return self._arrive(stamp, tuple(position), self._poses)
+
+    def momentum(self, stamp: int, vector: Sequence[float]) -> ControlOutput | None:
+        return self._arrive(stamp, tuple(vector), self._momenta)
+
+    def _arrive(self, ns: int, value: Any, store: dict) -> ControlOutput | None:
+        if self._last_ns is not None and ns < self._last_ns:
+            self.unpaired += 1
+            self.warnings.append(
+                f'input older than the last step ({ns} ns < {self._last_ns} ns) rejected; '
+                f'{self.rejected} rejected so far'
+            )
+            return None
+        store[ns] = value
+        out = None
+        if ns in self._poses and ns in self._momenta:
+            out = self._step(ns, self._poses.pop(ns), self._momenta.pop(ns))
+        self._drop_stale()
+        return out
+
+    def _drop_stale(self) -> None:
+        for store in (self._poses, self._momenta):
+            for ns in sorted(store):
+                if (self._last_ns is not None and ns < self._last_ns) or len(
+                    store
+                ) > self.max_pending:
+                    del store[ns]
+                    self.unpaired += 1
+
+    def _step(self, ns: int, p: Sequence[float], h: Sequence[float]) -> ControlOutput | None:
+        out = self.controller.update(seconds(ns), p, h)
+        if out.status is Status.REJECTED_OLD:
+            return None
+        self._last_ns = ns
+        if out.status is Status.REJECTED_NONFINITE:
+            self.warnings.append(
+                f'non-finite input at stamp {ns} ns: holding zero velocity; '
+                f'{self.rejected} rejected so far'
+            )
+        return out
+
+
+class StepResult(NamedTuple):
+    """One whole control step: what the graph publishes for it."""
+
+    ee_pose: np.ndarray  # 4x4, world (/ee/pose)
+    output: ControlOutput  # /fuzzy_pi/cmd_vel, /fuzzy_pi/state, /ee/target
+    answer: Answer  # /arm_controller/commands
+
+
+@dataclass
+class ControlStep:
+    """The graph's step k in one call (the batch runner): IKStep, then ControllerStep, then IKStep
+    again, with exactly the values the messages between them would carry."""
+
+    ik: IKStep
+    control: ControllerStep
+
+    def step(
+        self,
+        stamp: int,
+        joint_names: Sequence[str],
+        positions: Sequence[float],
+        torso_position: Sequence[float],
+        torso_orientation: Sequence[float],
+        momentum: Sequence[float],
+    ) -> StepResult:
+        self.ik.joint_state(stamp, joint_names, positions)
+        T = self.ik.torso_pose(stamp, self.ik.world_frame, torso_position, torso_orientation)
+        if T is None:
+            raise RejectedInputError(f'step {stamp} ns: no end-effector pose (state not paired)')
+        self.control.momentum(stamp, momentum)
+        out = self.control.pose(stamp, [float(v) for v in T[:3, 3]])
+        if out is None:
+            raise RejectedInputError(f'step {stamp} ns: the controller gave no answer')
+        velocity = [float(v) for v in out.velocity]
+        answer = self.ik.command(stamp, self.ik.world_frame, velocity, (0.0, 0.0, 0.0))
+        return StepResult(T, out, answer)
+
+
+def _remember(store: OrderedDict, stamp: int, value: Any) -> None:
+    store[stamp] = value
+    store.move_to_end(stamp)
+    while len(store) > KEEP_STAMPS:
+        store.popitem(last=False)
