@@ -44,8 +44,9 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from fuzzypi_sim.commands import CommandCounters, CommandWatchdog, Verdict, check_command
+from fuzzypi_sim.config import ARM_JOINTS
 from fuzzypi_sim.errors import SimConfigError, SimError
-from fuzzypi_sim.world import ARM_JOINTS, WorldState
+from fuzzypi_sim.state import WorldState
 
 # State and command topics: reliable, keep_last 10 (a lockstep graph must not drop a message).
 STATE_QOS = QoSProfile(

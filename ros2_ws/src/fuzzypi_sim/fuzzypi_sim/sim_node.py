@@ -11,14 +11,9 @@ from __future__ import annotations
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
+from fuzzypi_sim.config import PARAMETER_MAPS, PARAMETER_SCALARS, PARAMETER_VECTORS, WorldConfig
 from fuzzypi_sim.driver import run
-from fuzzypi_sim.world import (
-    PARAMETER_MAPS,
-    PARAMETER_SCALARS,
-    PARAMETER_VECTORS,
-    HumanoidWorld,
-    WorldConfig,
-)
+from fuzzypi_sim.world import HumanoidWorld
 
 
 def world_config(node: Node) -> WorldConfig:
