@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 import yaml
 from fuzzypi_bag.reader import BagReader
-from fuzzypi_experiments.analysis import load_run
 from fuzzypi_experiments.batch import run_case
 from fuzzypi_experiments.experiment import experiment_cases
+from fuzzypi_experiments.runs import load_run
 from graph import ROOT, wait_until
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
