@@ -1,24 +1,30 @@
-"""Start real node processes for tests and stop them the way a user's Ctrl-C would."""
+"""Start real node processes for tests and stop them the way a user's Ctrl-C would.
+
+Process control is :mod:`fuzzypi_experiments.supervisor`'s (the one run_experiment and the
+benchmarks use); this module adds a temporary log file per node and the test helpers.
+"""
 
 from __future__ import annotations
 
 import os
-import signal
-import subprocess
 import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from subprocess import Popen
+
+from fuzzypi_experiments import supervisor
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN_NODE = ROOT / 'scripts' / 'run_node.sh'
 CONFIG = ROOT / 'config'
 
 
-class NodeProcess:
-    """One node started through scripts/run_node.sh, its output kept in a log file.
+class NodeProcess(supervisor.NodeProcess):
+    """One node started through scripts/run_node.sh, its output kept in a temporary log file.
 
-    Use as a context manager; on exit the node gets SIGINT, then SIGTERM, then SIGKILL.
+    Use as a context manager; on exit the node gets SIGINT, then SIGTERM, then SIGKILL (its
+    process group). ``env`` is added to the test's environment (a None value removes a variable).
     """
 
     def __init__(
@@ -27,46 +33,25 @@ class NodeProcess:
         executable: str,
         args: Sequence[str] = (),
         *,
-        env: dict[str, str] | None = None,
+        env: Mapping[str, str | None] | None = None,
     ) -> None:
-        self.name = f'{package}/{executable}'
-        self.log = tempfile.NamedTemporaryFile(  # noqa: SIM115 - lives as long as the node
-            'w+', prefix=f'{executable}-', suffix='.log', delete=False
+        fd, log = tempfile.mkstemp(prefix=f'{executable}-', suffix='.log')
+        os.close(fd)  # the supervisor opens it for the node; it outlives the node, for output()
+        super().__init__(
+            package,
+            executable,
+            args,
+            log=log,
+            name=f'{package}/{executable}',
+            env=env,
+            run_node=RUN_NODE,
         )
-        self.proc = subprocess.Popen(
-            [str(RUN_NODE), package, executable, *args],
-            stdout=self.log,
-            stderr=subprocess.STDOUT,
-            env={**os.environ, **(env or {})},
-            start_new_session=True,
-        )
 
-    def output(self) -> str:
-        return Path(self.log.name).read_text(errors='replace')
-
-    def alive(self) -> bool:
-        return self.proc.poll() is None
-
-    def stop(self, timeout: float = 10.0) -> int:
-        """SIGINT the process group, escalate if it does not exit; return the exit code."""
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-            if self.proc.poll() is not None:
-                break
-            try:
-                os.killpg(self.proc.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                self.proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                continue
-        return self.proc.wait()
-
-    def __enter__(self) -> NodeProcess:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.stop()
+    @property
+    def proc(self) -> Popen:
+        """The node's ``subprocess.Popen`` (``returncode`` is set once the node has exited)."""
+        self.poll()
+        return self.popen
 
 
 def wait_until(

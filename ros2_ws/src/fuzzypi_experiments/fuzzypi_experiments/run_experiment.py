@@ -14,8 +14,8 @@ recorder last: :mod:`fuzzypi_experiments.supervisor`), leaves no process behind 
 recorded; exit code 130 after Ctrl-C, 1 after a failed run. Node logs:
 ``bags/<run>/logs/<node>.log`` (``bags/.logs/<run>/`` while the run lasts).
 ``FUZZYPI_STALL_TIMEOUT`` (wall s, 60) without a new ``sim_time=`` progress line from the sim is a
-stuck graph. Paths on the command line are the
-caller's, relative to where the caller stands; the nodes run in the project root.
+stuck graph. Paths on the command line are the caller's, relative to where the caller stands; the
+nodes run in the project root.
 
 DDS: the graph gets a domain of its own (``domain_id('run_experiment')``) unless the caller exported
 ``ROS_DOMAIN_ID`` (scripts/run_experiment.sh says which, as ``FUZZYPI_PICK_DOMAIN_ID=1``, before
