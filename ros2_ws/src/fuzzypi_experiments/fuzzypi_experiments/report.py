@@ -68,10 +68,11 @@ runs).
 - Lockstep makes the runs independent of machine load: two `make demo` runs give identical \
 numbers, and the in-process batch runner gives the same ones bit for bit.
 - The plant is our PyBullet model of a THOR-RD-like humanoid (`urdf/`, its size and masses in \
-`ros2_ws/src/fuzzypi_sim/README.md`), not the paper's Webots THOR-RD, and the {duration:g} s \
-reach is our own (`config/trajectory.yaml`): the paper does not publish the trajectory's shape, \
-its membership ranges or its output singletons (`config/fuzzy_rules.yaml` gives ours and why). \
-Controller parameters only were chosen; the simulator was not tuned for either controller.
+`ros2_ws/src/fuzzypi_sim/README.md`), not the paper's Webots THOR-RD, and the reach, \
+{duration:g} s of it recorded per run, is our own (`config/trajectory.yaml`): the paper does not \
+publish the trajectory's shape, its membership ranges or its output singletons \
+(`config/fuzzy_rules.yaml` gives ours and why). Controller parameters only were chosen; the \
+simulator was not tuned for either controller.
 
 ## What differs from the paper, and why
 
