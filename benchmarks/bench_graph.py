@@ -23,25 +23,24 @@ stepping alone is in the note. CPU per node = utime+stime of the node process ov
 window (/proc/<pid>/stat at step 0 and at ``finished``); the note gives the whole-life figure
 (``os.wait4`` rusage, start-up included; run_node.sh execs the node so its pid is the node's).
 
-Every run has its own DDS domain (100 + pid % 100, as tests/conftest.py), stays on loopback, is
-bounded by timeouts (start, stall, total) and is stopped with SIGINT, then SIGTERM, then SIGKILL
-to each process group; a variant that fails becomes a row with value 0 and the reason in its
-note, never an exception. Ratio columns: each variant against the separate-process
-single-executor graph measured in the same run.
+Every run has a DDS domain of the benchmarks' range (60 + pid % 40; the ranges of every caller
+are listed in fuzzypi_experiments.supervisor), stays on loopback, is bounded by timeouts (start,
+stall, total) and is started and stopped by fuzzypi_experiments.supervisor as run_experiment's
+graph is: SIGINT, then SIGTERM, then SIGKILL to each process group, the recorder last; a variant
+that fails becomes a row with value 0 and the reason in its note, never an exception. Ratio
+columns: each variant against the separate-process single-executor graph measured in the same run.
 """
 
 from __future__ import annotations
 
-import contextlib
-import os
 import re
 import shutil
-import signal
-import subprocess
 import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from fuzzypi_experiments.supervisor import Graph, NodeProcess, domain_id
 
 from benchmarks.common import ROOT, BenchResult
 
@@ -56,7 +55,6 @@ STOP_WAIT = 5.0  # wall s per signal (SIGINT, SIGTERM, SIGKILL) when stopping a 
 GOAL_GRAPH = 'graph >= 3x real time'
 GOAL_BATCH = 'batch >= 10x'
 RATE_UNIT = 'x real time'
-TICK = os.sysconf('SC_CLK_TCK')
 # rcutils' default line, spelled out so the stamps are there whatever the caller's environment.
 LOG_FORMAT = '[{severity}] [{time}] [{name}]: {message}'
 STAMP = re.compile(r'^\[\w+\] \[(\d+\.\d+)\] \[[^\]]*\]: ')
@@ -81,70 +79,6 @@ CONTROLLER_OVERRIDE = ['-p', f'fuzzy_pi_node:mode:={CONTROLLER}']
 
 
 @dataclass
-class Proc:
-    """One node process: its pid is the node's (run_node.sh execs it)."""
-
-    name: str
-    popen: subprocess.Popen
-    log: Path
-    status: int | None = None  # os.wait4 status once reaped
-    cpu_total: float | None = None  # utime + stime over its whole life [s]
-    signals: list[str] = field(default_factory=list)  # what it took to stop it
-
-    @property
-    def pid(self) -> int:
-        return self.popen.pid
-
-    def reap(self, block: bool = False) -> bool:
-        """Reap the process if it exited (os.wait4 keeps its rusage); True once it has."""
-        if self.status is not None:
-            return True
-        try:
-            pid, status, usage = os.wait4(self.pid, 0 if block else os.WNOHANG)
-        except ChildProcessError:
-            self.status = -1
-            return True
-        if pid == 0:
-            return False
-        self.status = status
-        self.cpu_total = usage.ru_utime + usage.ru_stime
-        self.popen.returncode = os.waitstatus_to_exitcode(status)  # Popen must not reap it too
-        return True
-
-    @property
-    def exit_code(self) -> int | None:
-        return None if self.status is None else self.popen.returncode
-
-    def cpu_now(self) -> float | None:
-        """utime + stime so far [s], from /proc (None once gone)."""
-        try:
-            fields_ = Path(f'/proc/{self.pid}/stat').read_text().rsplit(')', 1)[1].split()
-        except OSError:
-            return None
-        return (int(fields_[11]) + int(fields_[12])) / TICK
-
-    def stop(self) -> None:
-        """SIGINT the process group, then SIGTERM, then SIGKILL, STOP_WAIT s each."""
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-            if self.reap():
-                return
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(self.pid, sig)
-            self.signals.append(sig.name)
-            deadline = time.monotonic() + STOP_WAIT
-            while time.monotonic() < deadline:
-                if self.reap():
-                    return
-                time.sleep(0.05)
-        self.reap(block=True)
-
-    def last_error(self) -> str:
-        lines = [ln for ln in _read(self.log).splitlines() if ln.strip()]
-        bad = [ln for ln in lines if 'Error' in ln or 'FATAL' in ln or 'ERROR' in ln]
-        return (bad or lines or ['(no output)'])[-1].strip()[:200]
-
-
-@dataclass
 class GraphRun:
     label: str
     ok: bool = False
@@ -153,13 +87,6 @@ class GraphRun:
     cpu: dict[str, float] = field(default_factory=dict)  # per node over the window [s]
     cpu_total: dict[str, float] = field(default_factory=dict)  # per node, whole life [s]
     note: str = ''
-
-
-def _read(path: Path) -> str:
-    try:
-        return path.read_text(errors='replace')
-    except OSError:
-        return ''
 
 
 def _stamp_of(log: str, needle: str) -> float | None:
@@ -171,18 +98,23 @@ def _stamp_of(log: str, needle: str) -> float | None:
     return None
 
 
-def _env(executor: str) -> dict[str, str]:
-    env = {
-        **os.environ,
-        'ROS_DOMAIN_ID': str(100 + os.getpid() % 100),
-        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-        'RCUTILS_CONSOLE_OUTPUT_FORMAT': LOG_FORMAT,
-        'RCUTILS_COLORIZED_OUTPUT': '0',
-        'PYTHONUNBUFFERED': '1',
-        'FUZZYPI_EXECUTOR': executor,
-    }
-    env.pop('ROS_STATIC_PEERS', None)
-    return env
+# What every node of a benchmark graph runs with, on top of the caller's environment: a DDS
+# domain of the benchmarks' range (fuzzypi_experiments.supervisor lists the ranges), loopback
+# only, rcutils' log line with its stamps.
+ENV: dict[str, str | None] = {
+    'ROS_DOMAIN_ID': str(domain_id('bench')),
+    'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+    'ROS_STATIC_PEERS': None,
+    'RCUTILS_CONSOLE_OUTPUT_FORMAT': LOG_FORMAT,
+    'RCUTILS_COLORIZED_OUTPUT': '0',
+    'PYTHONUNBUFFERED': '1',
+}
+
+
+def _last_error(node: NodeProcess) -> str:
+    lines = [ln for ln in node.output().splitlines() if ln.strip()]
+    bad = [ln for ln in lines if 'Error' in ln or 'FATAL' in ln or 'ERROR' in ln]
+    return (bad or lines or ['(no output)'])[-1].strip()[:200]
 
 
 def run_graph(
@@ -195,41 +127,44 @@ def run_graph(
     the list, wait for the sim to finish, stop everything; never raises for a failed graph."""
     result = GraphRun(label)
     work = Path(tempfile.mkdtemp(prefix='bench_graph-'))
-    procs: list[Proc] = []
+    # Stopped as run_experiment stops its graph: the sim and the controllers, the recorder last.
+    graph = Graph(
+        work,
+        stop_last=('recorder',),
+        env=ENV,
+        cwd=ROOT,
+        run_node=RUN_NODE,
+        stop_timeout=STOP_WAIT,
+    )
     try:
         for name, pkg, exe, args, executor in nodes:
             args = [a.replace('{work}', str(work)) for a in args]
-            log = work / f'{name}.log'
-            with log.open('w') as out:
-                popen = subprocess.Popen(
-                    [str(RUN_NODE), pkg, exe, *args],
-                    cwd=ROOT,
-                    stdout=out,
-                    stderr=subprocess.STDOUT,
-                    env=_env(executor),
-                    start_new_session=True,  # its own process group, for the stop signals
-                )
-            procs.append(Proc(name, popen, log))
-        _watch(result, procs, sim, say)
+            graph.start(name, pkg, exe, args, env={'FUZZYPI_EXECUTOR': executor})
+        _watch(result, graph, sim, say)
     except Exception as exc:  # a benchmark reports, it does not crash
         result.ok = False
         result.note = f'{type(exc).__name__}: {exc}'
     finally:
-        # Controllers and the sim first, the recorder last (as run_experiment.sh stops them).
-        for p in sorted(procs, key=lambda p: p.name == 'recorder'):
-            p.stop()
-        for p in procs:
+        graph.stop()
+        for p in graph:
             if p.cpu_total is not None:
                 result.cpu_total[p.name] = p.cpu_total
-        stubborn = [f'{p.name} needed {"+".join(p.signals)}' for p in procs if len(p.signals) > 1]
+        stubborn = [
+            f'{p.name} needed {"+".join(p.signals_sent)}' for p in graph if len(p.signals_sent) > 1
+        ]
         if stubborn:
             result.note += ('; ' if result.note else '') + 'stop: ' + ', '.join(stubborn)
         shutil.rmtree(work, ignore_errors=True)
     return result
 
 
-def _watch(result: GraphRun, procs: list[Proc], sim_name: str, say) -> None:
-    sim = next(p for p in procs if p.name == sim_name)
+def _cpu(graph: Graph) -> dict[str, float]:
+    """utime + stime so far of every node [s] (its rusage once it has exited)."""
+    return {p.name: c for p in graph if (c := p.cpu_seconds()) is not None}
+
+
+def _watch(result: GraphRun, graph: Graph, sim_name: str, say) -> None:
+    sim = graph[sim_name]
     launched = time.monotonic()
     started_at: float | None = None
     cpu0: dict[str, float] = {}
@@ -237,22 +172,21 @@ def _watch(result: GraphRun, procs: list[Proc], sim_name: str, say) -> None:
     last_change = time.monotonic()
     while True:
         time.sleep(0.05)
-        log = _read(sim.log)
+        log = sim.output()
         now = time.monotonic()
         if started_at is None and 'lockstep: graph complete' in log:
             started_at = now
-            cpu0 = {p.name: c for p in procs if (c := p.cpu_now()) is not None}
+            cpu0 = _cpu(graph)
             say(f'[bench_graph] {result.label}: step 0 after {now - launched:.1f} s')
         progress = re.findall(r'sim_time=([0-9.]+) rtf=([0-9.]+)', log)
         if progress and progress[-1] != last_progress:
             last_progress, last_change = progress[-1], now
             say(f'[bench_graph] {result.label}: sim_time={progress[-1][0]} rtf={progress[-1][1]}')
         if 'finished: sim_time=' in log:
-            cpu1 = {p.name: c for p in procs if (c := p.cpu_now()) is not None}
-            if not sim.reap():
-                _wait_exit(sim, 10.0)
-            if sim.exit_code is not None and sim.cpu_total is not None:
-                cpu1[sim.name] = cpu1.get(sim.name, sim.cpu_total)
+            cpu1 = _cpu(graph)
+            sim.wait(10.0)
+            if sim.cpu_total is not None:  # it exited meanwhile: its whole life, to the end
+                cpu1.setdefault(sim.name, sim.cpu_total)
             t0 = _stamp_of(log, 'lockstep: graph complete')
             t1 = _stamp_of(log, 'finished: sim_time=')
             if t0 is None or t1 is None or t1 <= t0:
@@ -261,20 +195,19 @@ def _watch(result: GraphRun, procs: list[Proc], sim_name: str, say) -> None:
             result.window = t1 - t0
             result.rate = DURATION / result.window
             result.cpu = {n: cpu1[n] - cpu0[n] for n in cpu0 if n in cpu1}
-            result.ok = sim.exit_code in (0, None)
+            result.ok = sim.returncode in (0, None)
             if not result.ok:
-                result.note = f'{sim.name} exited with code {sim.exit_code}'
+                result.note = f'{sim.name} exited with code {sim.returncode}'
             return
-        for p in procs:
-            if p.reap():
-                result.note = f'{p.name} exited with code {p.exit_code}: {p.last_error()}'
-                if started_at is not None:
-                    result.note += f' (after step 0, last sim_time {_last(last_progress)})'
-                else:
-                    result.note += ' (before step 0)'
-                return
+        for p in graph.exited():
+            result.note = f'{p.name} exited with code {p.returncode}: {_last_error(p)}'
+            if started_at is not None:
+                result.note += f' (after step 0, last sim_time {_last(last_progress)})'
+            else:
+                result.note += ' (before step 0)'
+            return
         if started_at is None and now - launched > START_TIMEOUT:
-            result.note = f'no step 0 within {START_TIMEOUT:.0f} s: {sim.last_error()}'
+            result.note = f'no step 0 within {START_TIMEOUT:.0f} s: {_last_error(sim)}'
             return
         if started_at is not None and now - last_change > STALL_TIMEOUT:
             result.note = (
@@ -288,12 +221,6 @@ def _watch(result: GraphRun, procs: list[Proc], sim_name: str, say) -> None:
 
 def _last(progress: tuple) -> str:
     return progress[0] if progress else '0'
-
-
-def _wait_exit(p: Proc, timeout: float) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and not p.reap():
-        time.sleep(0.02)
 
 
 def _recorder(executor: str) -> tuple[str, str, str, list[str], str]:
