@@ -182,6 +182,6 @@ def test_bad_config_stops_the_node_with_an_error_naming_the_key(tmp_path, mutate
     ) as proc:
         wait_until(lambda: not proc.alive(), 20.0, 'the node to exit on a bad configuration')
         out = proc.output()
-        assert proc.proc.returncode == 1, out
-        assert needle in out and 'bad configuration' in out, out
+        assert proc.proc.returncode == 2, out  # EXIT_BAD_CONFIG, as every node
+        assert needle in out and 'cannot start' in out, out
         assert 'Traceback' not in out, out

@@ -14,12 +14,13 @@ and a subscription callback that takes the message info (``callback(msg, info)``
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 
 import rclpy
-from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
-from fuzzypi_control.errors import ExecutorChoiceError
+from fuzzypi_control.errors import EXIT_BAD_CONFIG, ConfigError, ExecutorChoiceError
 
 EXECUTOR_ENV = 'FUZZYPI_EXECUTOR'
 EXECUTOR_CHOICES = ('single', 'events')
@@ -56,3 +57,28 @@ def spin(node: Node, executor: Executor) -> None:
             executor.spin_once(timeout_sec=SPIN_TIMEOUT)
     finally:
         executor.remove_node(node)
+
+
+def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
+    """A node's ``main``: init, build, spin until Ctrl-C or shutdown, clean up; the exit code.
+
+    A configuration the node cannot use (``ConfigError``: a parameter, a file it names, the
+    executor choice) is logged as fatal with its key and ends the process with
+    ``EXIT_BAD_CONFIG`` (2), before anything is published.
+    """
+    rclpy.init(args=args)
+    node = None
+    try:
+        executor = make_executor()
+        node = factory()
+        spin(node, executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ConfigError as exc:
+        rclpy.logging.get_logger(name).fatal(f'cannot start: {exc}')
+        return EXIT_BAD_CONFIG
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

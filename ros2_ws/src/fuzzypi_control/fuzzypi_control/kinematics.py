@@ -36,6 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fuzzypi_control.errors import KinematicsError
+
 __all__ = [
     'Adjoint',
     'ArmKinematics',
@@ -55,10 +57,6 @@ __all__ = [
 ]
 
 _ZERO_ANGLE = 1e-12  # below this |theta| an exponential is the identity to double precision
-
-
-class KinematicsError(ValueError):
-    """A model or an argument that the kinematics cannot use; the message names the cause."""
 
 
 # --------------------------------------------------------------------------- Lie-group helpers

@@ -27,12 +27,10 @@ import sys
 import time
 
 import rclpy
-from fuzzypi_control.controllers import ControllerConfigError
-from fuzzypi_control.executor import ExecutorChoiceError, make_executor
+from fuzzypi_control.errors import EXIT_BAD_CONFIG, ConfigError
+from fuzzypi_control.executor import make_executor
 from fuzzypi_control.fuzzy_pi_node import FuzzyPINode
-from fuzzypi_control.ik import IKConfigError
 from fuzzypi_control.ik_node import IKNode
-from fuzzypi_control.kinematics import KinematicsError
 from fuzzypi_sim.driver import DriverNode
 from fuzzypi_sim.errors import SimError
 from fuzzypi_sim.sim_node import make_world
@@ -42,16 +40,7 @@ from rclpy.node import Node
 
 NAME = 'graph_composed'
 DRAIN_TIME = 0.5  # wall s: a lockstep step takes a few ms; the last one is answered well within
-START_ERRORS = (
-    SimError,
-    KinematicsError,
-    IKConfigError,
-    ControllerConfigError,
-    ExecutorChoiceError,
-    ParameterException,
-    ValueError,
-    TypeError,
-)
+START_ERRORS = (SimError, ConfigError, ParameterException)  # a configuration: exit 2
 
 
 def main(args: list[str] | None = None) -> int:
@@ -68,7 +57,7 @@ def main(args: list[str] | None = None) -> int:
         except START_ERRORS as err:
             # A bad parameter or model: say which, exit non-zero, no traceback.
             rclpy.logging.get_logger(NAME).fatal(f'cannot start: {err}')
-            return 2
+            return EXIT_BAD_CONFIG
         for node in nodes:
             executor.add_node(node)
         while rclpy.ok() and sim.exit_code is None:
