@@ -9,6 +9,7 @@ bag_record:
     # topics: not set = every topic discovered, including ones that appear later.
     # Subscribed at start, before their publishers exist, so the first lockstep steps of a
     # graph started together with the recorder are not lost to discovery: the topic contract.
+    # /topic:pkg/msg/Type, or /topic:pkg/msg/Type:transient_local for a latched topic.
     topic_types:
       - /joint_states:sensor_msgs/msg/JointState
       - /imu/torso:sensor_msgs/msg/Imu
@@ -19,6 +20,10 @@ bag_record:
       - /fuzzy_pi/cmd_vel:geometry_msgs/msg/TwistStamped
       - /fuzzy_pi/state:fuzzypi_msgs/msg/FuzzyPIState
       - /arm_controller/commands:std_msgs/msg/Float64MultiArray
+      # Latched once per node at start (and after a parameter change): what it runs with, the
+      # files it read included; replay_check recomputes a run from these.
+      - /ik_node/effective_parameters:std_msgs/msg/String:transient_local
+      - /fuzzy_pi_node/effective_parameters:std_msgs/msg/String:transient_local
     exclude_topics: ['/rosout', '/parameter_events']
     # 'none' or 'zstd' (storage-level chunk compression: readable by Foxglove and rosbag2).
     compression: none

@@ -36,3 +36,5 @@ record_topics:
   - /fuzzy_pi/cmd_vel
   - /fuzzy_pi/state
   - /arm_controller/commands
+  - /ik_node/effective_parameters        # latched: what each controller node ran with,
+  - /fuzzy_pi_node/effective_parameters  # read by replay_check

@@ -73,7 +73,10 @@ def test_every_run_is_recorded_with_no_message_lost(short_experiment):
                 '/arm_controller/commands',
             ],
             STEPS + 1,
-        ), run
+        ) | {  # latched, once per controller node (no parameter changed during the run)
+            '/ik_node/effective_parameters': 1,
+            '/fuzzy_pi_node/effective_parameters': 1,
+        }, run
         sim_log = (bag / 'logs' / 'sim.log').read_text()
         assert f'ok={STEPS}' in sim_log and 'unexpected=0' in sim_log
 

@@ -23,13 +23,15 @@ import sys
 import time
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import NamedTuple
 
 import rclpy
+from fuzzypi_common.stamps import to_ns
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -53,15 +55,29 @@ def message_class(msgtype: str) -> type:
         ) from None
 
 
-def parse_topic_types(entries: list[str]) -> dict[str, str]:
-    """``['/ee/pose:geometry_msgs/msg/PoseStamped', ...]`` -> ``{topic: type}``, checked."""
+class Declared(NamedTuple):
+    """A ``topic_types`` entry: the type, and whether its publishers latch (transient local)."""
+
+    msgtype: str
+    latched: bool
+
+
+def parse_topic_types(entries: list[str]) -> dict[str, Declared]:
+    """``['/ee/pose:geometry_msgs/msg/PoseStamped', '/x:std_msgs/msg/String:transient_local']``
+    -> ``{topic: Declared}``, checked. ``:transient_local`` marks a latched topic (a node's
+    effective parameters): subscribed transient local, so its one message is never missed."""
     out = {}
     for entry in entries:
-        topic, sep, msgtype = entry.partition(':')
+        topic, sep, rest = entry.partition(':')
+        msgtype, _, durability = rest.partition(':')
         if not sep or not topic.startswith('/') or not msgtype:
             raise ConfigError(f'topic_types entry {entry!r} is not /topic:pkg/msg/Type.')
+        if durability not in ('', 'volatile', 'transient_local'):
+            raise ConfigError(
+                f'topic_types entry {entry!r}: durability must be volatile or transient_local.'
+            )
         split_type(msgtype)  # DefinitionError for a malformed name
-        out[topic] = msgtype
+        out[topic] = Declared(msgtype, durability == 'transient_local')
     return out
 
 
@@ -93,7 +109,7 @@ class Recorder(Node):
             raise ConfigError('flush_period, discovery_period and queue_depth must be positive.')
         declared = self.declare_parameter('topic_types', Parameter.Type.STRING_ARRAY).value
         self.declared = parse_topic_types(declared or [])
-        for msgtype in self.declared.values():  # refuse uninstalled types before the bag exists
+        for msgtype, _ in self.declared.values():  # refuse uninstalled types before the bag exists
             message_class(msgtype)
             complete_definition(msgtype)
         self.sim_time = self.get_parameter('use_sim_time').value
@@ -103,6 +119,7 @@ class Recorder(Node):
         self.writer = BagWriter(Path(output), options)
         self.sim_ns: int | None = None
         self.dropped_before_clock: dict[str, int] = {}
+        self.held_for_clock: list[tuple[int, int, bytes]] = []  # latched, before any /clock
         self.skipped: set[str] = set()
         self.subs: dict[str, object] = {}
         self.received = 0
@@ -114,9 +131,9 @@ class Recorder(Node):
             self.subs[CLOCK_TOPIC] = self.create_subscription(
                 ClockMsg, CLOCK_TOPIC, self._on_clock, qos, raw=True
             )
-        for topic, msgtype in self.declared.items():
+        for topic, (msgtype, latched) in self.declared.items():
             if self._selected(topic) and not (topic == CLOCK_TOPIC and self.sim_time):
-                self._presubscribe(topic, msgtype)  # (/clock on sim time: subscribed above)
+                self._presubscribe(topic, msgtype, latched)  # (/clock: subscribed above)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(discovery_period, self.discover, clock=steady)
         self.create_timer(flush_period, self.writer.flush, clock=steady)
@@ -163,20 +180,27 @@ class Recorder(Node):
         )
         return channel, offered
 
-    def _presubscribe(self, topic: str, msgtype: str) -> None:
-        """Subscribe before any publisher exists (reliable, volatile: the graph's state QoS);
-        the topic enters the bag, with its publishers' QoS, at its first message."""
+    def _presubscribe(self, topic: str, msgtype: str, latched: bool) -> None:
+        """Subscribe before any publisher exists (reliable; volatile as the graph's state, or
+        transient local for a latched topic); the topic enters the bag, with its publishers'
+        QoS, at its first message."""
         cls = message_class(msgtype)
-        qos = QoSProfile(depth=self.depth, reliability=ReliabilityPolicy.RELIABLE)
-        callback = self._callback(topic, None, msgtype)
+        durability = DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE
+        qos = QoSProfile(
+            depth=self.depth, reliability=ReliabilityPolicy.RELIABLE, durability=durability
+        )
+        callback = self._callback(topic, None, msgtype, latched)
         self.subs[topic] = self.create_subscription(cls, topic, callback, qos, raw=True)
-        self.get_logger().info(f'subscribed ahead to {topic} [{msgtype}] reliable/volatile')
+        self.get_logger().info(
+            f'subscribed ahead to {topic} [{msgtype}] reliable/{durability.name.lower()}'
+        )
 
     def _subscribe(self, topic: str, msgtype: str) -> None:
         cls = message_class(msgtype)
         channel, offered = self._register(topic, msgtype)
         qos = subscription_qos(offered, self.depth)
-        callback = self._callback(topic, channel, msgtype)
+        latched = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+        callback = self._callback(topic, channel, msgtype, latched)
         self.subs[topic] = self.create_subscription(cls, topic, callback, qos, raw=True)
         self.get_logger().info(
             f'recording {topic} [{msgtype}] {qos.reliability.name.lower()}/'
@@ -185,9 +209,9 @@ class Recorder(Node):
 
     def _on_clock(self, data: bytes, info: dict) -> None:
         """The recorder's sim clock (and, if selected, the recorded /clock topic)."""
-        t = deserialize_message(data, ClockMsg).clock
-        self.sim_ns = t.sec * 1_000_000_000 + t.nanosec
+        self.sim_ns = to_ns(deserialize_message(data, ClockMsg).clock)
         self.received += 1
+        self._release_held(self.sim_ns)
         if self.clock_channel is None:
             if not self._selected(CLOCK_TOPIC):
                 return
@@ -195,7 +219,7 @@ class Recorder(Node):
             self.get_logger().info(f'recording {CLOCK_TOPIC} [rosgraph_msgs/msg/Clock]')
         self.writer.write(self.clock_channel, self.sim_ns, info['source_timestamp'], data)
 
-    def _callback(self, topic: str, channel: int | None, msgtype: str):
+    def _callback(self, topic: str, channel: int | None, msgtype: str, latched: bool = False):
         writer = self.writer
         sim_time = self.sim_time
         channels = [channel]
@@ -206,6 +230,10 @@ class Recorder(Node):
                 channels[0], _ = self._register(topic, msgtype)
                 self.get_logger().info(f'recording {topic} [{msgtype}] (subscribed ahead)')
             if sim_time:
+                if self.sim_ns is None and latched:
+                    # A latched message (sent once, at start) is kept for the first /clock.
+                    self.held_for_clock.append((channels[0], info['source_timestamp'], data))
+                    return
                 if self.sim_ns is None:
                     self.dropped_before_clock[topic] = self.dropped_before_clock.get(topic, 0) + 1
                     self.get_logger().warn(
@@ -219,8 +247,17 @@ class Recorder(Node):
 
         return on_message
 
+    def _release_held(self, log_time: int | None) -> None:
+        """Write the latched messages held for the first /clock (``None``: their publish time)."""
+        for channel, publish_time, data in self.held_for_clock:
+            self.writer.write(
+                channel, publish_time if log_time is None else log_time, publish_time, data
+            )
+        self.held_for_clock.clear()
+
     def finish(self) -> dict:
         """Close the bag; log and return per-topic stored counts."""
+        self._release_held(None)  # no /clock ever came: nothing latched is lost
         counts = self.writer.counts()
         for topic, n in sorted(self.dropped_before_clock.items()):
             self.writer.custom_data[f'dropped_before_clock:{topic}'] = str(n)
