@@ -53,7 +53,7 @@ def _publish_cost(world: HumanoidWorld) -> float | None:
         # does not fire, each call below is one step + publish, like the lockstep answer path.
         node = DriverNode('bench_sim_node', lambda _n: world, context=context)
         zero = np.zeros(7)
-        return median_us(lambda: node._advance(zero), repeat=500, warmup=20)
+        return median_us(lambda: node.core.advance(zero), repeat=500, warmup=20)
     finally:
         if node is not None:
             node.destroy_node()

@@ -11,6 +11,7 @@ from fuzzypi_sim.config import ARM_JOINTS, WorldConfig
 from fuzzypi_sim.errors import CommandError
 from fuzzypi_sim.kinematic import KinematicArm, KinematicConfig
 from fuzzypi_sim.world import HumanoidWorld
+from graph import NodeProcess, wait_until
 from test_sim_node import run_lockstep, sine_commands, step_of
 
 ELBOW = ARM_JOINTS.index('r_elbow_pitch')
@@ -77,3 +78,13 @@ def test_mock_driver_rejects_bad_commands_and_keeps_going():
     assert 'wrong_length=1 non_finite=1' in log and 'clamped=1' in log
     still = np.array(peer.joint_states[0].position)
     assert np.array_equal(np.array(peer.joint_states[3].position), still)  # rejected: held
+
+
+def test_mock_driver_refuses_a_bad_parameter_with_exit_code_2():
+    # Without config/sim.yaml: rcl drops a string override of a number that a params file sets.
+    args = ['--ros-args', '--params-file', 'config/robot.yaml', '-p', 'payload_mass:=heavy']
+    with NodeProcess('fuzzypi_sim', 'mock_driver', args) as node:
+        wait_until(lambda: not node.alive(), 30.0, 'mock_driver to refuse')
+        assert node.proc.returncode == 2, node.output()
+        assert 'payload_mass must be a number' in node.output()
+        assert 'Traceback' not in node.output()

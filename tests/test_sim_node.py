@@ -100,6 +100,13 @@ class Peer:
             self.executor.spin_once(timeout_sec=0.05)
         raise AssertionError(f'timed out after {timeout} s waiting for {what}')
 
+    def drain(self, seconds: float = 0.5) -> None:
+        """Take what the middleware has already received: a finished node's last messages may
+        still wait in our queues (spin_once takes one callback at a time)."""
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.05)
+
     def steps(self) -> list[int]:
         return [step_of(m) for m in self.joint_states]
 
@@ -124,6 +131,7 @@ def run_lockstep(policy, exe: str = 'sim_node', timeout: float = 60.0, **params)
     """Run a driver to its stop_after with ``policy`` answering; return (peer msgs, log)."""
     with Peer(policy) as peer, NodeProcess('fuzzypi_sim', exe, driver_args(**params)) as node:
         peer.spin_until(lambda: not node.alive(), timeout, f'{exe} to finish')
+        peer.drain()
         assert node.proc.returncode == 0, node.output()
         return peer, node.output()
 
@@ -327,6 +335,8 @@ def test_a_fall_is_reported_on_diagnostics_and_ends_the_run_with_an_error_code()
         (('payload_mass', '-2.0'), 'payload_mass must be >= 0'),
         (('lockstep_resend_timeout', '0.0'), 'lockstep_resend_timeout must be > 0'),
         (('urdf_path', 'urdf/missing.urdf'), 'cannot read URDF'),
+        (('stop_after', '.nan'), 'stop_after must be >= 0'),
+        (('hold_gains.knee_pitch', '[3000.0]'), 'hold_gains.knee_pitch (kp, kd) must be 2'),
     ],
 )
 def test_bad_parameters_stop_the_node_with_a_clear_error(override, cause):

@@ -78,7 +78,8 @@ DEFAULT_HOLD_GAINS = {
 }
 
 
-def _tuple(values: Sequence[float], n: int, name: str) -> tuple[float, ...]:
+def finite_tuple(values: Sequence[float], n: int, name: str) -> tuple[float, ...]:
+    """``values`` as ``n`` finite floats, or a SimConfigError naming ``name``."""
     try:
         out = tuple(float(v) for v in values)
     except (TypeError, ValueError) as exc:
@@ -106,6 +107,17 @@ PARAMETER_SCALARS = (
 )
 PARAMETER_VECTORS = ('initial_arm', 'arm_kv', 'arm_ki', 'payload_offset')
 PARAMETER_MAPS = ('hold_gains', 'joint_friction', 'hold_posture')  # one parameter per key
+
+
+def _finite_number(value: object, name: str) -> float:
+    """``value`` as a finite float, or a SimConfigError naming ``name``."""
+    try:
+        out = float(value)
+    except (TypeError, ValueError) as exc:
+        raise SimConfigError(f'{name} must be a finite number, got {value!r}') from exc
+    if not math.isfinite(out):
+        raise SimConfigError(f'{name} must be a finite number, got {value!r}')
+    return out
 
 
 def _map_value(key: str, value: object) -> object:
@@ -173,10 +185,8 @@ class WorldConfig:
             )
         n = len(self.arm_joints)
         object.__setattr__(self, 'arm_joints', tuple(self.arm_joints))
-        object.__setattr__(self, 'initial_arm', _tuple(self.initial_arm, n, 'initial_arm'))
-        object.__setattr__(self, 'arm_kv', _tuple(self.arm_kv, n, 'arm_kv'))
-        object.__setattr__(self, 'arm_ki', _tuple(self.arm_ki, n, 'arm_ki'))
-        object.__setattr__(self, 'payload_offset', _tuple(self.payload_offset, 3, 'payload_offset'))
+        for name, size in (('initial_arm', n), ('arm_kv', n), ('arm_ki', n), ('payload_offset', 3)):
+            object.__setattr__(self, name, finite_tuple(getattr(self, name), size, name))
         if min(self.arm_kv) < 0:
             raise SimConfigError(f'arm_kv must be >= 0 N m s/rad, got {list(self.arm_kv)}')
         if min(self.arm_ki) <= 0:
@@ -188,6 +198,13 @@ class WorldConfig:
         for name in ('settle_time', 'gyro_noise', 'accel_noise'):
             if not getattr(self, name) >= 0:
                 raise SimConfigError(f'{name} must be >= 0, got {getattr(self, name)}')
+        for joint, gains in self.hold_gains.items():
+            finite_tuple(gains, 2, f'hold_gains.{joint} (kp, kd)')
+        for joint, q in self.hold_posture.items():
+            _finite_number(q, f'hold_posture.{joint}')
+        for joint, torque in self.joint_friction.items():
+            if not _finite_number(torque, f'joint_friction.{joint}') >= 0:
+                raise SimConfigError(f'joint_friction.{joint} must be >= 0 N m, got {torque}')
 
     @property
     def physics_steps(self) -> int:

@@ -22,7 +22,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from fuzzypi_sim.config import ARM_JOINTS, DEFAULT_HOLD_POSTURE, GRAVITY, WorldConfig
+from fuzzypi_sim.config import (
+    ARM_JOINTS,
+    DEFAULT_HOLD_POSTURE,
+    GRAVITY,
+    WorldConfig,
+    finite_tuple,
+)
 from fuzzypi_sim.errors import CommandError, ModelError, SimConfigError
 from fuzzypi_sim.model import model_urdf_text
 from fuzzypi_sim.state import WorldState
@@ -52,8 +58,14 @@ class KinematicConfig:
             raise SimConfigError(
                 f'initial_arm has {len(self.initial_arm)} values for {len(self.arm_joints)} joints'
             )
-        if self.payload_mass < 0:
+        if not (self.payload_mass >= 0 and math.isfinite(self.payload_mass)):
             raise SimConfigError(f'payload_mass must be >= 0 kg, got {self.payload_mass}')
+        if not self.payload_radius > 0:
+            raise SimConfigError(f'payload_radius must be > 0, got {self.payload_radius}')
+        n = len(self.arm_joints)
+        object.__setattr__(self, 'initial_arm', finite_tuple(self.initial_arm, n, 'initial_arm'))
+        for name in ('payload_offset', 'torso_position'):
+            object.__setattr__(self, name, finite_tuple(getattr(self, name), 3, name))
 
 
 class KinematicArm:

@@ -8,18 +8,17 @@ shared robot ones, and initial_arm, payload_mass, payload_offset, payload_radius
 
 from __future__ import annotations
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from fuzzypi_sim.driver import run
 from fuzzypi_sim.kinematic import KinematicArm, KinematicConfig
+from fuzzypi_sim.parameters import declare_number
 
 
 def kinematic_config(node: Node) -> KinematicConfig:
     """Declare the mock plant's parameters on ``node`` and build its config from them."""
     defaults = KinematicConfig()
     d = node.declare_parameter
-    loose = ParameterDescriptor(dynamic_typing=True)  # `-p payload_mass:=5` works too
     return KinematicConfig(
         urdf_path=d('urdf_path', defaults.urdf_path).value,
         base_link=node.get_parameter('base_link').value,
@@ -27,9 +26,9 @@ def kinematic_config(node: Node) -> KinematicConfig:
         arm_joints=tuple(node.get_parameter('arm_joints').value),
         control_period=node.get_parameter('control_period').value,
         initial_arm=tuple(d('initial_arm', list(defaults.initial_arm)).value),
-        payload_mass=float(d('payload_mass', defaults.payload_mass, loose).value),
+        payload_mass=declare_number(node, 'payload_mass', defaults.payload_mass),
         payload_offset=tuple(d('payload_offset', list(defaults.payload_offset)).value),
-        payload_radius=float(d('payload_radius', defaults.payload_radius, loose).value),
+        payload_radius=declare_number(node, 'payload_radius', defaults.payload_radius),
         torso_position=tuple(d('torso_position', list(defaults.torso_position)).value),
     )
 

@@ -165,9 +165,7 @@ def joint_tables(infos: Sequence[tuple], base_name: str, cfg: WorldConfig) -> Jo
     damping = kd.copy()
     damping[arm] = kv
     ki = np.array(cfg.arm_ki)
-    friction = [by_key(cfg.joint_friction, n, 0.0) for n in joint_names]
-    if min(friction) < 0:
-        raise SimConfigError(f'joint_friction must be >= 0 N m, got {cfg.joint_friction}')
+    friction = [by_key(cfg.joint_friction, n, 0.0) for n in joint_names]  # >= 0: WorldConfig
     upper_body = subtree(infos, link_index, cfg.base_link)
     # Implicit damping for the joints moving torso-subtree links (waist, both arms). The legs
     # keep explicit damping: with the feet on the ground their joints move the whole body,

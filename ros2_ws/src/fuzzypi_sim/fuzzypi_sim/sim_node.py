@@ -8,11 +8,11 @@ in config/sim.yaml. Run it with use_sim_time false: it is the clock.
 
 from __future__ import annotations
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from fuzzypi_sim.config import PARAMETER_MAPS, PARAMETER_SCALARS, PARAMETER_VECTORS, WorldConfig
 from fuzzypi_sim.driver import run
+from fuzzypi_sim.parameters import LOOSE
 from fuzzypi_sim.world import HumanoidWorld
 
 
@@ -21,9 +21,9 @@ def world_config(node: Node) -> WorldConfig:
     come from config/robot.yaml) and build its config with WorldConfig.from_parameters."""
     defaults = WorldConfig()
     d = node.declare_parameter
-    # Dynamic typing: `-p payload_mass:=5` (an integer on the command line) is as good as 5.0.
-    loose = ParameterDescriptor(dynamic_typing=True)
-    values = {name: d(name, getattr(defaults, name), loose).value for name in PARAMETER_SCALARS}
+    # Dynamic typing: `-p payload_mass:=5` (an integer on the command line) is as good as 5.0;
+    # WorldConfig.from_parameters converts each value and names the key of a bad one.
+    values = {name: d(name, getattr(defaults, name), LOOSE).value for name in PARAMETER_SCALARS}
     values.update(
         {name: d(name, list(getattr(defaults, name))).value for name in PARAMETER_VECTORS}
     )

@@ -1,0 +1,82 @@
+"""The driver contract's messages, built from a :class:`~fuzzypi_sim.state.WorldState`.
+
+One function per published thing: :func:`state_messages` (``/clock``, ``/torso/pose``,
+``/imu/torso``, ``/torso/angular_momentum``, ``/joint_states`` of one step, all stamped with the
+step's integer-ns stamp) and :func:`diagnostics_message` (``/diagnostics``). Frames and units are
+those of the top-level README's driver contract.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from fuzzypi_common.stamps import set_stamp
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+
+from fuzzypi_sim.driver_core import DriverStatus
+from fuzzypi_sim.state import WorldState
+
+
+class StateMessages(NamedTuple):
+    """The messages of one step, in the order a driver publishes them (the clock first)."""
+
+    clock: Clock
+    pose: PoseStamped
+    imu: Imu
+    momentum: Vector3Stamped
+    joints: JointState
+
+
+def state_messages(
+    state: WorldState, stamp_ns: int, world_frame: str, base_link: str
+) -> StateMessages:
+    """The state topics of one step stamped ``stamp_ns``."""
+    s = state
+    t = set_stamp(Time(), stamp_ns)
+
+    pose = PoseStamped()
+    pose.header.stamp, pose.header.frame_id = t, world_frame
+    pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (
+        float(v) for v in s.torso_position
+    )
+    o = pose.pose.orientation
+    o.x, o.y, o.z, o.w = (float(v) for v in s.torso_orientation)
+
+    imu = Imu()
+    imu.header.stamp, imu.header.frame_id = t, base_link
+    imu.orientation = pose.pose.orientation
+    w, a = imu.angular_velocity, imu.linear_acceleration
+    w.x, w.y, w.z = (float(v) for v in s.imu_angular_velocity)
+    a.x, a.y, a.z = (float(v) for v in s.imu_linear_acceleration)
+
+    momentum = Vector3Stamped()
+    # Axes are world-aligned (frame_id = world frame); the reference point is the torso origin.
+    momentum.header.stamp, momentum.header.frame_id = t, world_frame
+    v = momentum.vector
+    v.x, v.y, v.z = (float(x) for x in s.angular_momentum)
+
+    joints = JointState()
+    joints.header.stamp = t
+    joints.name = list(s.joint_names)
+    joints.position = s.positions.tolist()
+    joints.velocity = s.velocities.tolist()
+    joints.effort = s.efforts.tolist()
+    return StateMessages(Clock(clock=t), pose, imu, momentum, joints)
+
+
+def diagnostics_message(name: str, status: DriverStatus) -> DiagnosticArray:
+    """``/diagnostics`` of the driver node ``name``: OK ``standing`` or ERROR ``fallen``."""
+    entry = DiagnosticStatus(
+        name=f'{name}: robot',
+        hardware_id=name,
+        level=DiagnosticStatus.ERROR if status.fallen else DiagnosticStatus.OK,
+        message='fallen' if status.fallen else 'standing',
+    )
+    entry.values = [KeyValue(key=k, value=val) for k, val in status.values.items()]
+    msg = DiagnosticArray(status=[entry])
+    set_stamp(msg.header.stamp, status.stamp_ns)
+    return msg
