@@ -11,18 +11,20 @@ import pybullet as pb
 import pytest
 import yaml
 from fuzzypi_control.kinematics import (
-    Adjoint,
     ArmKinematics,
-    FKinSpace,
-    JacobianBody,
-    JacobianSpace,
     KinematicsError,
-    MatrixExp3,
-    MatrixExp6,
-    TransInv,
     matrix_from_pose,
     pose_from_matrix,
     space_to_point_jacobian,
+)
+from fuzzypi_control.lie import (
+    Adjoint,
+    FKinSpace,
+    JacobianBody,
+    JacobianSpace,
+    MatrixExp3,
+    MatrixExp6,
+    TransInv,
 )
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,13 +1,14 @@
 """Product-of-exponentials kinematics of a serial arm (paper section 2.1-2.2), ROS-free.
 
-Two layers:
-
-* Free functions named after Modern Robotics (Lynch & Park), one formula each, for 4x4 / 6-vector
-  arguments: ``VecToso3``, ``MatrixExp3``, ``VecTose3``, ``MatrixExp6``, ``TransInv``, ``Adjoint``,
-  ``FKinSpace`` (eq. 1), ``JacobianSpace`` (eq. 4), ``JacobianBody``. They use Modern Robotics'
-  twist order ``[angular; linear]`` and closed-form (Rodrigues) exponentials, never ``expm``.
 * ``ArmKinematics``: the PoE model of one chain ``base_link -> ee_link`` of a URDF (built with
-  yourdfpy), with a fast path ``fk_and_jacobian`` precomputed for a control loop.
+  yourdfpy), with a fast path ``fk_and_jacobian`` precomputed for a control loop: in one pass
+  what :func:`~fuzzypi_control.lie.FKinSpace` (eq. 1) and
+  :func:`~fuzzypi_control.lie.JacobianSpace` (eq. 4) compute.
+* Pose helpers in geometry_msgs order (quaternions ``(x, y, z, w)``): ``matrix_from_pose``,
+  ``quaternion_from_matrix``, ``pose_from_matrix``.
+
+The Lie-group formulas themselves (``MatrixExp6``, ``Adjoint``, ``FKinSpace``, ...) are in
+:mod:`fuzzypi_control.lie`.
 
 Frames and orders:
 
@@ -37,123 +38,20 @@ from pathlib import Path
 import numpy as np
 
 from fuzzypi_control.errors import KinematicsError
+from fuzzypi_control.lie import Adjoint, TransInv, VecToso3
 
 __all__ = [
-    'Adjoint',
     'ArmKinematics',
-    'FKinSpace',
-    'JacobianBody',
-    'JacobianSpace',
+    'JointLimits',
     'KinematicsError',
-    'MatrixExp3',
-    'MatrixExp6',
-    'TransInv',
-    'VecTose3',
-    'VecToso3',
     'matrix_from_pose',
     'pose_from_matrix',
     'quaternion_from_matrix',
     'space_to_point_jacobian',
 ]
 
-_ZERO_ANGLE = 1e-12  # below this |theta| an exponential is the identity to double precision
 
-
-# --------------------------------------------------------------------------- Lie-group helpers
-def VecToso3(w: np.ndarray) -> np.ndarray:
-    """Skew-symmetric 3x3 matrix ``w^`` of a 3-vector (the hat map of eq. 1), ``w^ x = w x x``."""
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-
-
-def MatrixExp3(w: np.ndarray, theta: float) -> np.ndarray:
-    """Rotation ``exp(w^ theta)`` about the unit axis ``w`` (Rodrigues' formula), 3x3."""
-    K = VecToso3(w)
-    return np.eye(3) + math.sin(theta) * K + (1.0 - math.cos(theta)) * (K @ K)
-
-
-def VecTose3(S: np.ndarray) -> np.ndarray:
-    """4x4 matrix ``xi^`` of a twist ``S = [w; v]`` (Modern Robotics order)."""
-    T = np.zeros((4, 4))
-    T[:3, :3] = VecToso3(S[:3])
-    T[:3, 3] = S[3:]
-    return T
-
-
-def MatrixExp6(S: np.ndarray, theta: float) -> np.ndarray:
-    """``exp(xi^ theta)`` for a unit screw ``S = [w; v]`` (|w| = 1, or w = 0 and |v| = 1), 4x4.
-
-    Closed form (Murray, Li & Sastry eq. 2.36; Modern Robotics eq. 3.88):
-    ``[[R, (I theta + (1 - cos) w^ + (theta - sin) w^2) v], [0, 1]]``.
-    """
-    S = np.asarray(S, dtype=float)
-    T = np.eye(4)
-    w, v = S[:3], S[3:]
-    if abs(theta) < _ZERO_ANGLE:
-        return T
-    if float(w @ w) < 1e-24:  # pure translation (prismatic)
-        T[:3, 3] = v * theta
-        return T
-    K = VecToso3(w)
-    K2 = K @ K
-    s, c = math.sin(theta), math.cos(theta)
-    T[:3, :3] = np.eye(3) + s * K + (1.0 - c) * K2
-    T[:3, 3] = (theta * np.eye(3) + (1.0 - c) * K + (theta - s) * K2) @ v
-    return T
-
-
-def TransInv(T: np.ndarray) -> np.ndarray:
-    """Inverse of a rigid transform ``[[R, p], [0, 1]]`` without a general matrix inverse."""
-    R, p = T[:3, :3], T[:3, 3]
-    Ti = np.eye(4)
-    Ti[:3, :3] = R.T
-    Ti[:3, 3] = -R.T @ p
-    return Ti
-
-
-def Adjoint(T: np.ndarray) -> np.ndarray:
-    """Adjoint ``Ad_T = [[R, 0], [p^ R, R]]`` (6x6) mapping twists ``[w; v]`` between frames.
-
-    This is the paper's ``Ad_(T)`` of eq. 4 written for Modern Robotics' ``[w; v]`` order (the
-    paper's ``[[R, p^ R], [0, R]]`` is the same map for ``[v; w]``).
-    """
-    R, p = T[:3, :3], T[:3, 3]
-    Ad = np.zeros((6, 6))
-    Ad[:3, :3] = R
-    Ad[3:, 3:] = R
-    Ad[3:, :3] = VecToso3(p) @ R
-    return Ad
-
-
-def FKinSpace(M: np.ndarray, Slist: np.ndarray, thetalist: Sequence[float]) -> np.ndarray:
-    """Forward kinematics, eq. 1: ``g_st(q) = exp(xi_1^ q_1) ... exp(xi_n^ q_n) g_st(0)``.
-
-    ``M`` is the home pose ``g_st(0)`` (eq. 2), ``Slist`` the 6xn screw axes in the space (base)
-    frame at q = 0 as columns ``[w; v]`` (eq. 3), ``thetalist`` the n joint values.
-    """
-    T = np.eye(4)
-    for i, theta in enumerate(thetalist):
-        T = T @ MatrixExp6(Slist[:, i], theta)
-    return T @ M
-
-
-def JacobianSpace(Slist: np.ndarray, thetalist: Sequence[float]) -> np.ndarray:
-    """Spatial Jacobian, eq. 4: column i is ``Ad(exp(xi_1^ q_1) ... exp(xi_{i-1}^ q_{i-1})) xi_i``.
-
-    Rows ``[w; v]`` in the base frame; ``J_s(q) qdot`` is the spatial twist of the end-effector.
-    """
-    Js = np.array(Slist, dtype=float, copy=True)
-    T = np.eye(4)
-    for i in range(1, len(thetalist)):
-        T = T @ MatrixExp6(Slist[:, i - 1], thetalist[i - 1])
-        Js[:, i] = Adjoint(T) @ Slist[:, i]
-    return Js
-
-
-def JacobianBody(Slist: np.ndarray, M: np.ndarray, thetalist: Sequence[float]) -> np.ndarray:
-    """Body Jacobian ``J_b = Ad(g_st(q)^-1) J_s`` (rows ``[w; v]`` in the end-effector frame)."""
-    return Adjoint(TransInv(FKinSpace(M, Slist, thetalist))) @ JacobianSpace(Slist, thetalist)
-
-
+# --------------------------------------------------------------------------- twist orders
 def space_to_point_jacobian(Js: np.ndarray, p: np.ndarray) -> np.ndarray:
     """The one place where Modern Robotics' ``[w; v]`` becomes ROS's ``[linear; angular]``.
 
