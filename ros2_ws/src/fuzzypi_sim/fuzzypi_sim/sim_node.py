@@ -1,8 +1,8 @@
 """``sim_node``: the PyBullet humanoid behind the driver contract (see fuzzypi_sim/README.md).
 
-Parameters: those of :class:`fuzzypi_sim.driver.DriverParams` (mode, stop_after, ...), the shared
-robot ones (urdf_path, base_link, ee_link, arm_joints, control_period) and every field of
-:class:`fuzzypi_sim.world.WorldConfig` (physics_step, payload_mass, hold_gains.<joint>, ...), all
+Parameters: those of :class:`fuzzypi_sim.driver_core.DriverParams` (mode, stop_after, ...), the
+shared robot ones (urdf_path, base_link, ee_link, arm_joints, control_period) and every field of
+:class:`fuzzypi_sim.config.WorldConfig` (physics_step, payload_mass, hold_gains.<joint>, ...), all
 in config/sim.yaml. Run it with use_sim_time false: it is the clock.
 """
 
