@@ -78,7 +78,8 @@ def test_every_run_is_recorded_with_no_message_lost(short_experiment):
             '/fuzzy_pi_node/effective_parameters': 1,
         }, run
         sim_log = (bag / 'logs' / 'sim.log').read_text()
-        assert f'ok={STEPS}' in sim_log and 'unexpected=0' in sim_log
+        # every state answered once, the last one included
+        assert f'ok={STEPS + 1}' in sim_log and 'unexpected=0' in sim_log
 
 
 def test_analysis_writes_table_report_and_figures(short_experiment):
@@ -195,3 +196,22 @@ def test_a_crashed_node_stops_the_graph(tmp_path):
     time.sleep(0.5)
     assert _our_processes(str(tmp_path)) == []
     assert (tmp_path / 'bags' / 'mass_fuzzy_pi' / 'metadata.yaml').is_file()
+
+
+def test_every_run_replays_identically_with_todays_code(short_experiment):
+    """replay_check on every bag the experiment recorded: today's cores give the same numbers."""
+    from graph import RUN_NODE
+
+    for case in experiment_cases()[0]:
+        bag = short_experiment / 'bags' / case.name
+        result = subprocess.run(
+            [str(RUN_NODE), 'fuzzypi_experiments', 'replay_check', str(bag)],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        assert result.returncode == 0, case.name + result.stdout + result.stderr
+        assert (
+            f'/arm_controller/commands: {STEPS + 1} recorded, {STEPS + 1} computed, 0 differ'
+            in (result.stdout)
+        )

@@ -267,7 +267,8 @@ def report(c: Comparison) -> str:
     at = f'step stamp {f.stamp} ns' if f.stamp is not None else 'a message without a stamp'
     return (
         f'replay_check: DIFFERENT - first at {at} ({f.topic} message #{f.index}), field '
-        f'{f.field}: recorded {f.recorded!r}, computed {f.computed!r}\n' + '\n'.join(lines)
+        f'{f.field}: recorded {_show(f.recorded)}, computed {_show(f.computed)}\n'
+        + '\n'.join(lines)
     )
 
 

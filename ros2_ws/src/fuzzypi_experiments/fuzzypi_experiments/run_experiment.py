@@ -73,6 +73,7 @@ class Experiment:
     cases: list[Case]
     duration: str  # s of sim time, passed to sim_node's stop_after as written
     record_topics: tuple[str, ...]
+    recorder_parameters: tuple[tuple[str, str], ...] = ()  # bag_record overrides (`recorder:`)
 
 
 @dataclass(frozen=True)
@@ -95,6 +96,7 @@ def load_experiment(file: Path, duration: str | None) -> Experiment:
         cases, doc = experiment_cases(str(file))
         duration = str(doc['duration']) if duration is None else duration
         topics = doc.get('record_topics') or []
+        recorder = dict(doc.get('recorder') or {})
     except (yaml.YAMLError, KeyError, TypeError, AttributeError, ValueError) as exc:
         raise ExperimentError(f'{file}: not a valid experiment file: {exc!r}') from exc
     try:
@@ -103,7 +105,8 @@ def load_experiment(file: Path, duration: str | None) -> Experiment:
         raise ExperimentError(f'duration must be a number of seconds, got {duration!r}') from None
     if not isinstance(topics, list) or not all(isinstance(t, str) for t in topics):
         raise ExperimentError(f'{file}: record_topics must be a list of topic names')
-    return Experiment(file, cases, duration, tuple(topics))
+    recorder_parameters = tuple((str(k), str(v)) for k, v in recorder.items())
+    return Experiment(file, cases, duration, tuple(topics), recorder_parameters)
 
 
 def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, list[str]]]:
@@ -114,6 +117,8 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
     recorder += ['-p', f'bag_record:output:={run.bag}']
     if experiment.record_topics:
         recorder += ['-p', f'bag_record:topics:=[{",".join(experiment.record_topics)}]']
+    for key, value in experiment.recorder_parameters:
+        recorder += ['-p', f'bag_record:{key}:={value}']
     controller = ['--ros-args', '--params-file', 'config/robot.yaml']
     controller += ['--params-file', 'config/fuzzy_pi.yaml']
     for key, value in run.case.controller_parameters:

@@ -1,0 +1,89 @@
+"""replay_check: a recorded run recomputed by today's code, the regression net of every refactor."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+
+import pytest
+from fuzzypi_bag.reader import BagReader
+from graph import ROOT, RUN_NODE
+
+REFERENCE = ROOT / 'tests' / 'data' / 'reference_run'
+
+
+def replay_check(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [str(RUN_NODE), 'fuzzypi_experiments', 'replay_check', *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+def test_the_committed_reference_run_replays_identically():
+    with BagReader(REFERENCE) as bag:
+        counts = {t: info.count for t, info in bag.topics.items()}
+    assert counts['/joint_states'] == counts['/arm_controller/commands'] == 501
+    result = replay_check(REFERENCE)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert result.stdout.startswith('replay_check: identical')
+    for topic in ('/ee/pose', '/fuzzy_pi/cmd_vel', '/fuzzy_pi/state', '/arm_controller/commands'):
+        assert f'{topic}: 501 recorded, 501 computed, 0 differ' in result.stdout
+
+
+def test_a_changed_controller_gain_is_found_at_its_first_step():
+    # Y's gains are free in fuzzy_pi mode (X and Z's are the rules' ZO centre).
+    result = replay_check(REFERENCE, '-p', 'fuzzy_pi_node:kp:=[1.0, 1.5, 1.0]')
+    assert result.returncode == 1, result.stdout + result.stderr
+    first = result.stdout.splitlines()[0]
+    # Step 0 has zero error, so its command is the same; its state already shows the new gain.
+    assert first.startswith('replay_check: DIFFERENT - first at step stamp 0 ns'), first
+    assert '/fuzzy_pi/state message #0), field axes[1].kp: recorded 1.0, computed 1.5' in first
+    assert '/fuzzy_pi/cmd_vel: 501 recorded, 501 computed, 500 differ' in result.stdout
+    assert 'largest difference' in result.stdout
+
+
+def test_a_changed_ik_parameter_shows_in_the_joint_commands_only():
+    result = replay_check(REFERENCE, '-p', 'ik_node:jla_gain:=0.5')
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert '/arm_controller/commands message #0), field data[' in result.stdout
+    assert '/fuzzy_pi/state: 501 recorded, 501 computed, 0 differ' in result.stdout
+
+
+@pytest.mark.parametrize(
+    ('args', 'needle'),
+    [
+        (['-p', 'fuzzy_pi_node:no_such:=1'], "recorded parameters have no 'no_such'"),
+        (['-p', 'sim_node:payload_mass:=1'], 'expected NODE:NAME:=VALUE'),
+        (['-p', 'fuzzy_pi_node:kp:=[2.0, 1.0, 1.0]'], 'kp[0]: 2.0 differs from the ZO singleton'),
+    ],
+)
+def test_an_unusable_request_exits_2_naming_the_cause(args, needle):
+    result = replay_check(REFERENCE, *args)
+    assert result.returncode == 2 and needle in result.stderr, result.stdout + result.stderr
+
+
+def test_a_bag_without_the_recorded_parameters_cannot_be_replayed(tmp_path):
+    from fuzzypi_bag.storage import BagWriter
+
+    bag = tmp_path / 'plain'  # the reference run less its effective parameters
+    writer = BagWriter(bag)
+    with BagReader(REFERENCE) as reference:
+        channels = {
+            t.name: writer.add_topic(t.name, t.msgtype, t.definition, t.type_hash, t.qos_profiles)
+            for t in reference.topics.values()
+            if not t.name.endswith('/effective_parameters')
+        }
+        for m in reference.raw(list(channels)):
+            writer.write(channels[m.topic], m.log_time, m.publish_time, m.data)
+    writer.close()
+    result = replay_check(bag)
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert 'cannot replay without' in result.stderr and 'effective_parameters' in result.stderr
+
+
+def test_a_copied_bag_replays_the_same(tmp_path):
+    copy = tmp_path / 'copy'
+    shutil.copytree(REFERENCE, copy)
+    assert replay_check(copy).returncode == 0
