@@ -116,7 +116,7 @@ def test_composed_graph_gives_the_batch_errors(batch_measured):
     measured, log = _run(
         [('fuzzypi_experiments', 'graph_composed', args, {'FUZZYPI_EXECUTOR': 'single'})], 0
     )
-    assert f'ok={STEPS}' in log and 'unexpected=0' in log
+    assert f'ok={STEPS + 1}' in log and 'unexpected=0' in log
     assert measured.shape == (STEPS + 1, 3)
     assert np.array_equal(measured, batch_measured)
 
@@ -136,7 +136,7 @@ def _separate(sim: str, control: str) -> list[tuple[str, str, list[str], dict]]:
 
 def test_events_executor_in_ik_and_controller_gives_the_batch_errors(batch_measured):
     measured, log = _run(_separate(sim='single', control='events'), 2)
-    assert f'ok={STEPS}' in log and 'unexpected=0' in log
+    assert f'ok={STEPS + 1}' in log and 'unexpected=0' in log
     assert np.array_equal(measured, batch_measured)
 
 

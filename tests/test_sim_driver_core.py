@@ -92,7 +92,10 @@ def test_lockstep_waits_for_the_graph_then_answers_each_step_once(arm):
     for _ in range(5):
         core.on_command([0.0] * 7)
     assert out.states == [(k * PERIOD_NS, k) for k in range(6)]
-    assert core.exit_code == 0 and not core.awaiting
+    # The last state is awaited like every other: the run ends once the graph answered it.
+    assert core.exit_code is None and core.awaiting
+    core.on_command([0.0] * 7)
+    assert core.exit_code == 0 and not core.awaiting and len(out.states) == 6
     assert 'finished: sim_time=0.020' in out.text()
     core.on_command([0.0] * 7)  # after the end: unexpected, nothing published
     assert core.counters.unexpected == 1 and len(out.states) == 6

@@ -127,6 +127,7 @@ class DriverCore:
         self.state = plant.state()
         self.started = False
         self.awaiting = False
+        self.last_step = False  # stop_after reached: the state out is the run's last
         self.fallen = False
         self._graph_ticks = 0
         self._published_at = 0.0
@@ -163,6 +164,14 @@ class DriverCore:
         if self.awaiting and time.monotonic() - self._published_at > (
             self.params.lockstep_resend_timeout
         ):
+            if self.last_step:
+                self._log.warning(
+                    f'lockstep: no answer to the last step {self.step} within '
+                    f'{self.params.lockstep_resend_timeout} s; finishing without it'
+                )
+                self.awaiting = False
+                self._finish()
+                return
             self._log.warning(
                 f'lockstep: no command for step {self.step} within '
                 f'{self.params.lockstep_resend_timeout} s, publishing it again'
@@ -203,7 +212,10 @@ class DriverCore:
             )
         if self.params.mode == 'lockstep':
             self.awaiting = False
-            self.advance(check.velocities)
+            if self.last_step:
+                self._finish()  # the answer to the last state: the run is complete
+            else:
+                self.advance(check.velocities)
         else:
             self._rt_command = check.velocities
             if not check.verdict.rejected:
@@ -251,14 +263,21 @@ class DriverCore:
                 self.exit_code = EXIT_FALLEN
             return
         if self.params.stop_after > 0 and step * self.period_ns >= self._stop_ns:
-            self.publish_state(await_answer=False)
-            self._log.info(
-                f'finished: sim_time={step * self.params.control_period:.3f} s reached '
-                f'stop_after; commands {self.counters.summary()}'
-            )
-            self.exit_code = 0
+            # The last state is published like every other; in lockstep its answer is awaited
+            # too, so that every node has answered every state before the driver exits.
+            self.publish_state()
+            self.last_step = True
+            if not self.awaiting:
+                self._finish()
             return
         self.publish_state()
+
+    def _finish(self) -> None:
+        self._log.info(
+            f'finished: sim_time={self.step * self.params.control_period:.3f} s reached '
+            f'stop_after; commands {self.counters.summary()}'
+        )
+        self.exit_code = 0
 
     def _log_progress(self, step: int) -> None:
         now = time.monotonic()
