@@ -7,7 +7,7 @@ fuzzy_pi_node:
     use_sim_time: true
     # fuzzy_pi: X and Z gains scheduled by fuzzy inference, eqs. (9)-(13); pi: fixed gains, eq. (8).
     mode: fuzzy_pi
-    # Rule base, universes, singletons and input signals (relative to FUZZYPI_ROOT).
+    # Rule base, universes, singletons and input signals (a path parameter, as urdf_path).
     rules_path: config/fuzzy_rules.yaml
     # Waypoints of the 10 s reach (offsets from the first measured end-effector position).
     trajectory_path: config/trajectory.yaml

@@ -2,7 +2,8 @@
 #   --params-file config/robot.yaml --params-file config/<its own>.yaml
 /**:
   ros__parameters:
-    # Relative paths are resolved against FUZZYPI_ROOT (set by scripts/env.sh), else the cwd.
+    # Relative paths: $FUZZYPI_ROOT/<path> when set (scripts/env.sh, a checkout), else the
+    # installed share of the node's package (ament index); see fuzzypi_common/paths.py.
     urdf_path: urdf/thor_rd.urdf
     world_frame: world
     # Base of the arm's kinematic chain; the paper's "base frame ... set to the torso".

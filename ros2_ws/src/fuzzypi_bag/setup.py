@@ -1,6 +1,7 @@
 from setuptools import find_packages, setup
 
 package_name = 'fuzzypi_bag'
+CONFIG = '../../../config/'
 
 setup(
     name=package_name,
@@ -9,6 +10,9 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        # The project's config/ (one source of truth) installed into this package's share, so an
+        # installed node finds its files through the ament index (fuzzypi_common.paths).
+        ('share/' + package_name + '/config', [CONFIG + name for name in ('bag.yaml',)]),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

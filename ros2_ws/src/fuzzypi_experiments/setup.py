@@ -1,6 +1,7 @@
 from setuptools import find_packages, setup
 
 package_name = 'fuzzypi_experiments'
+CONFIG = '../../../config/'
 
 setup(
     name=package_name,
@@ -9,6 +10,25 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        # The project's config/ (one source of truth) installed into this package's share, so an
+        # installed node finds its files through the ament index (fuzzypi_common.paths).
+        (
+            'share/' + package_name + '/config',
+            [
+                CONFIG + name
+                for name in (
+                    'robot.yaml',
+                    'sim.yaml',
+                    'ik.yaml',
+                    'fuzzy_pi.yaml',
+                    'fuzzy_rules.yaml',
+                    'trajectory.yaml',
+                    'bag.yaml',
+                    'experiment.yaml',
+                )
+            ],
+        ),
+        ('share/' + package_name + '/urdf', ['../../../urdf/thor_rd.urdf']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
