@@ -185,3 +185,51 @@ def test_bad_config_stops_the_node_with_an_error_naming_the_key(tmp_path, mutate
         assert proc.proc.returncode == 2, out  # EXIT_BAD_CONFIG, as every node
         assert needle in out and 'cannot start' in out, out
         assert 'Traceback' not in out, out
+
+
+def test_parameter_changes_are_validated_and_what_runs_is_latched(ros):
+    """A change is accepted only if the node could have started with it; the accepted one is
+    republished on ~/effective_parameters (latched: a late subscriber still gets it)."""
+    from rclpy.parameter import Parameter
+    from rclpy.parameter_client import AsyncParameterClient
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+
+    driver = Driver(ros)
+    with NodeProcess(
+        'fuzzypi_control', 'fuzzy_pi_node', [*ARGS, str(CONFIG / 'fuzzy_pi.yaml')]
+    ) as proc:
+        wait_until(lambda: driver.connected() or not proc.alive(), 20.0, 'the node on DDS')
+        client = AsyncParameterClient(driver.node, 'fuzzy_pi_node')
+        assert client.wait_for_services(timeout_sec=10.0)
+
+        def set_params(*params):
+            future = client.set_parameters(list(params))
+            wait_until(lambda: driver.spin() or future.done(), 10.0, 'the set_parameters answer')
+            return future.result().results[0]
+
+        bad = set_params(Parameter('kp', value=[1.0, -1.0, 1.0]))
+        assert not bad.successful and bad.reason.startswith('kp[1]: expected a finite number')
+        off_centre = set_params(Parameter('kp', value=[2.0, 1.0, 1.0]))
+        assert not off_centre.successful and 'ZO singleton' in off_centre.reason
+        frozen = set_params(Parameter('rules_path', value='config/other.yaml'))
+        assert not frozen.successful and 'restart' in frozen.reason
+        assert set_params(Parameter('speed_limit', value=0.3)).successful
+
+        latched = QoSProfile(
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+        docs: list = []
+        driver.node.create_subscription(
+            String, '/fuzzy_pi_node/effective_parameters', docs.append, latched
+        )
+        wait_until(lambda: driver.spin() or bool(docs), 10.0, 'the latched effective parameters')
+        effective = yaml.safe_load(docs[-1].data)
+        assert effective['node'] == 'fuzzy_pi_node'
+        assert effective['parameters']['speed_limit'] == 0.3
+        assert effective['parameters']['kp'] == [1.0, 1.0, 1.0]
+        rules = (CONFIG / 'fuzzy_rules.yaml').read_text()
+        assert effective['documents']['rules_path'] == rules
+        assert proc.alive()
