@@ -71,3 +71,20 @@ def test_an_installed_node_runs_from_anywhere_without_the_checkout(tmp_path):
             proc.wait(timeout=20)
         text = log.read_text()
         assert 'cannot start' not in text and ('IK on torso' in text or 'mode fuzzy_pi' in text)
+
+
+def test_pybullet_data_names_a_model_shipped_with_pybullet(monkeypatch, tmp_path):
+    """``pybullet_data://<path>``: PyBullet's bundled data folder, whatever FUZZYPI_ROOT, the
+    package or the working directory; a name that is not there stays a path that does not exist
+    (the reader names it), never an exception here."""
+    import pybullet_data
+
+    monkeypatch.setenv(ROOT_VARIABLE, str(tmp_path))
+    monkeypatch.chdir(tmp_path)
+    data = Path(pybullet_data.getDataPath())
+    found = resolve_path('pybullet_data://kuka_iiwa/model.urdf', 'fuzzypi_control')
+    assert found == data / 'kuka_iiwa/model.urdf' and found.is_file()
+    panda = resolve_path('pybullet_data://franka_panda/panda.urdf')
+    assert panda == data / 'franka_panda/panda.urdf' and panda.is_file()
+    missing = resolve_path('pybullet_data://no_such/robot.urdf')
+    assert missing == data / 'no_such/robot.urdf' and not missing.exists()

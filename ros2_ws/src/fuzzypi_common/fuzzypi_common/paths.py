@@ -4,6 +4,9 @@
 project. They resolve, in this order:
 
 1. an absolute path: as it is;
+   ``pybullet_data://<path>`` (a model shipped with PyBullet, e.g.
+   ``pybullet_data://kuka_iiwa/model.urdf``): ``<pybullet_data.getDataPath()>/<path>``, so a
+   committed file names such a model without naming this machine's install;
 2. ``FUZZYPI_ROOT`` set (an override: a source checkout being edited): ``$FUZZYPI_ROOT/<path>``;
 3. the installed share of the package that asks (found through the ament index, as
    ``ros2 run`` users expect): ``share/<package>/<path>``;
@@ -16,6 +19,7 @@ import os
 from pathlib import Path
 
 ROOT_VARIABLE = 'FUZZYPI_ROOT'
+PYBULLET_DATA = 'pybullet_data://'
 
 
 def share_directory(package: str) -> Path | None:
@@ -32,6 +36,9 @@ def share_directory(package: str) -> Path | None:
 
 def resolve_path(path: str | os.PathLike[str], package: str | None = None) -> Path:
     """Resolve a path parameter by the rule of this module's docstring."""
+    text = os.fspath(path)
+    if text.startswith(PYBULLET_DATA):
+        return pybullet_data_path(text[len(PYBULLET_DATA) :])
     p = Path(path)
     if p.is_absolute():
         return p
@@ -43,3 +50,14 @@ def resolve_path(path: str | os.PathLike[str], package: str | None = None) -> Pa
         if share is not None and (share / p).exists():
             return share / p
     return Path.cwd() / p
+
+
+def pybullet_data_path(relative: str) -> Path:
+    """``relative`` inside PyBullet's bundled data (the ``pybullet_data`` module of the pybullet
+    wheel). Never raises: a name that is not there gives a path that does not exist, so the
+    reader's error names the file."""
+    try:
+        import pybullet_data  # only this form needs it
+    except ImportError:  # pragma: no cover - pybullet is a base requirement
+        return Path(PYBULLET_DATA + relative)
+    return Path(pybullet_data.getDataPath()) / relative.lstrip('/')
