@@ -11,7 +11,7 @@ help:
 	@echo "make test    setup, then the whole test suite (pytest)"
 	@echo "make demo    setup, then the paper's experiment: bags/, results/"
 	@echo "make bench   setup, then every benchmark: one table, results/bench.json"
-	@echo "make lint    ruff check + format check"
+	@echo "make lint    ruff check + format check + mypy on the ROS-free cores"
 	@echo "make reference     re-record tests/data/reference_run (a behaviour change on purpose)"
 	@echo "make replay-check  today's code against the committed reference run"
 
@@ -40,7 +40,7 @@ replay-check: setup
 	@$(ENV) && scripts/run_node.sh fuzzypi_experiments replay_check $(REFERENCE)
 
 lint: setup
-	@$(ENV) && ruff check . && ruff format --check .
+	@$(ENV) && ruff check . && ruff format --check . && mypy
 
 format: setup
 	@$(ENV) && ruff check --fix . && ruff format .

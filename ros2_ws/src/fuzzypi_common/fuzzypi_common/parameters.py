@@ -74,7 +74,7 @@ def parse(schema: type[T], values: Mapping[str, Any], error: type[Exception]) ->
     """
     hints = typing.get_type_hints(schema)
     kwargs: dict[str, Any] = {}
-    for f in dataclasses.fields(schema):
+    for f in dataclasses.fields(schema):  # type: ignore[arg-type]  # a dataclass by contract
         value = values.get(f.name)
         if value is None:
             if f.default is _MISSING:

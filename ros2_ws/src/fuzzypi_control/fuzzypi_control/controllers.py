@@ -123,12 +123,15 @@ class AxisState(NamedTuple):
     saturated: bool
 
 
+Axes = tuple[AxisState, AxisState, AxisState]
+
+
 @dataclass(frozen=True)
 class ControlOutput:
     stamp: float
     status: Status
     velocity: np.ndarray  # (3,) m/s, world frame
-    axes: tuple[AxisState, AxisState, AxisState]
+    axes: Axes
     trajectory_time: float
     rejected: int
     mode: Mode
@@ -198,10 +201,10 @@ class EndEffectorController:
         self.rejected += 1
         last = self._last_output
         if last is None:
-            axes = tuple(_zero_axis(n) for n in AXES)
+            axes: Axes = tuple(_zero_axis(n) for n in AXES)  # type: ignore[assignment]
             tau = 0.0
         else:
-            axes = tuple(a._replace(command=0.0, saturated=False) for a in last.axes)
+            axes = tuple(a._replace(command=0.0, saturated=False) for a in last.axes)  # type: ignore[assignment]
             tau = last.trajectory_time
         return ControlOutput(
             stamp,
@@ -218,15 +221,14 @@ class EndEffectorController:
         self, base: _Memory | None, stamp: float, x: Vec3, h: Vec3, status: Status
     ) -> tuple[ControlOutput, _Memory]:
         cfg = self.config
-        first = base is None
-        t0 = stamp if first else base.t0
-        start = x if first else base.start
-        dt = 0.0 if first else stamp - base.stamp
+        t0 = stamp if base is None else base.t0
+        start = x if base is None else base.start
+        dt = 0.0 if base is None else stamp - base.stamp
         tau = stamp - t0
         offset, v_desired = cfg.trajectory.sample(tau)
         desired = [s + o for s, o in zip(start, offset, strict=True)]
         e = [d - m for d, m in zip(desired, x, strict=True)]
-        de = [0.0] * 3 if first else [a - b for a, b in zip(e, base.error, strict=True)]
+        de = [0.0] * 3 if base is None else [a - b for a, b in zip(e, base.error, strict=True)]
         h_y = h[MOMENTUM_AXIS]
         # s_dot is computed (and filtered) in both modes: PI runs log the same disturbance signal.
         s_dot = momentum_input(cfg, base, h_y, dt)
@@ -235,19 +237,23 @@ class EndEffectorController:
         diag = [(_ZERO5, _ZERO5, _ZERO25)] * 3
         adaptive = cfg.mode is Mode.FUZZY_PI
         if adaptive:
-            dx = [0.0] * 3 if first else [a - b for a, b in zip(x, base.position, strict=True)]
+            dx = (
+                [0.0] * 3
+                if base is None
+                else [a - b for a, b in zip(x, base.position, strict=True)]
+            )
             s = error_input(cfg.error_signal, e, de, dx)
             diag[0], diag[2] = scheduled_gains(cfg.scheduler, s, s_dot, kp, ki)
 
         ff = list(v_desired) if cfg.feedforward else [0.0] * 3
-        prev_i = (0.0, 0.0, 0.0) if first else base.integral
+        prev_i = (0.0, 0.0, 0.0) if base is None else base.integral
         integral = [self._bound(i + err * dt) for i, err in zip(prev_i, e, strict=True)]
         raw = pi_law(kp, ki, e, integral, ff)
         cmd = _limit(raw, cfg.speed_limit)
         if cmd is not raw:
             raw, cmd = self._anti_windup(kp, ki, e, integral, prev_i, ff, raw, cmd, dt)
 
-        axes = tuple(
+        axes: Axes = tuple(  # type: ignore[assignment]  # three, by construction
             AxisState(
                 AXES[i],
                 desired[i],
@@ -324,7 +330,6 @@ class EndEffectorController:
 def momentum_input(cfg: ControllerConfig, base: _Memory | None, h_y: float, dt: float) -> float:
     """s-dot of the fuzzy rules: eq. (15), the change of H_y per step (or the configured signal),
     through the first-order low-pass ``y += dt / (tau + dt) * (s_dot - y)`` when tau > 0."""
-    first = base is None
     dh = 0.0 if base is None else h_y - base.momentum
     signal = cfg.momentum_signal
     if signal is MomentumSignal.MOMENTUM_CHANGE:
@@ -336,8 +341,8 @@ def momentum_input(cfg: ControllerConfig, base: _Memory | None, h_y: float, dt: 
     else:
         s_dot = 0.0
     tau_f = cfg.momentum_filter_tau
-    if tau_f > 0.0 and not first:
-        s_dot = base.s_dot + dt / (tau_f + dt) * (s_dot - base.s_dot)  # type: ignore[union-attr]
+    if tau_f > 0.0 and base is not None:
+        s_dot = base.s_dot + dt / (tau_f + dt) * (s_dot - base.s_dot)
     return s_dot
 
 

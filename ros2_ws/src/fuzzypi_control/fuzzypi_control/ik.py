@@ -39,7 +39,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from enum import IntEnum
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -98,14 +98,14 @@ class IKConfig:
     position_margin: float = 0.0  # [rad] kept clear of each position limit
 
     @classmethod
-    def from_mapping(cls, params: Mapping[str, object]) -> IKConfig:
+    def from_mapping(cls, params: Mapping[str, Any]) -> IKConfig:
         """Config from a parameter mapping such as the ``ros__parameters`` of config/ik.yaml.
 
         Keys that are not fields (``cmd_topic``, ``use_sim_time``, ...) are ignored; numbers are
         converted to the field's type; ``velocity_limits`` of ``[0.0]`` (or empty) means the
         URDF's limits.
         """
-        values: dict[str, object] = {}
+        values: dict[str, Any] = {}
         for f in fields(cls):
             if f.name not in params:
                 continue

@@ -40,6 +40,8 @@ import numpy as np
 from fuzzypi_control.errors import KinematicsError
 from fuzzypi_control.lie import Adjoint, TransInv, VecToso3
 
+JointVector = Sequence[float] | np.ndarray  # joint values [rad], chain order
+
 __all__ = [
     'ArmKinematics',
     'JointLimits',
@@ -298,16 +300,16 @@ class ArmKinematics:
         return cls(np.array(screws).T, T, names, limits, base_link=base_link, ee_link=ee_link)
 
     # ------------------------------------------------------------------ checks
-    def check_q(self, q: Sequence[float]) -> np.ndarray:
+    def check_q(self, q: JointVector) -> np.ndarray:
         """``q`` as a float array of length n; a wrong length or NaN/inf raises."""
-        q = np.asarray(q, dtype=float)
-        if q.shape != (self.n,):
+        qa = np.asarray(q, dtype=float)
+        if qa.shape != (self.n,):
             raise KinematicsError(
-                f'q has shape {q.shape}, expected ({self.n},) for {list(self.joint_names)}'
+                f'q has shape {qa.shape}, expected ({self.n},) for {list(self.joint_names)}'
             )
-        if not np.all(np.isfinite(q)):
-            raise KinematicsError(f'q is not finite: {q}')
-        return q
+        if not np.all(np.isfinite(qa)):
+            raise KinematicsError(f'q is not finite: {qa}')
+        return qa
 
     # ------------------------------------------------------------------ fast path
     def _prefixes(self, q: np.ndarray) -> np.ndarray:
@@ -340,57 +342,56 @@ class ArmKinematics:
         return (S @ a[:, :, None])[:, :, 0].T  # -skew(b) a = -(b x a) = a x b
 
     def fk_and_jacobian(
-        self, q: Sequence[float], *, check: bool = True
+        self, q: JointVector, *, check: bool = True
     ) -> tuple[np.ndarray, np.ndarray]:
         """``(g_st(q), J_s(q))``: eq. 1 and eq. 4 in one pass (4x4 and 6xn, ``[w; v]`` rows)."""
-        q = self.check_q(q) if check else q
-        T, w, p = self._frames(q)
+        qa = self.check_q(q) if check else np.asarray(q)
+        T, w, p = self._frames(qa)
         J = np.empty((6, self.n))
         J[:3] = w.T
         J[3:] = self._cross(p, w)  # v_i = -w_i x p_i = p_i x w_i (eq. 3 after the adjoint)
         return T, J
 
     def fk_and_task_jacobian(
-        self, q: Sequence[float], *, full: bool = False, check: bool = True
+        self, q: JointVector, *, full: bool = False, check: bool = True
     ) -> tuple[np.ndarray, np.ndarray]:
         """``(g_st(q), J_task)`` with ``J_task`` the 3xn position (or 6xn ``[p_dot; w]``) task
         Jacobian in the base frame: column i is ``w_i x (p_ee - p_i)`` over ``w_i``."""
-        q = self.check_q(q) if check else q
-        T, w, p = self._frames(q)
+        qa = self.check_q(q) if check else np.asarray(q)
+        T, w, p = self._frames(qa)
         Jp = self._cross(w, T[:3, 3] - p)
         if not full:
             return T, Jp
         return T, np.vstack([Jp, w.T])
 
     # ------------------------------------------------------------------ convenience API
-    def fk(self, q: Sequence[float]) -> np.ndarray:
+    def fk(self, q: JointVector) -> np.ndarray:
         """End-effector pose in the base frame, eq. 1 (4x4)."""
-        q = self.check_q(q)
-        return self._prefixes(q)[self.n] @ self.M
+        return self._prefixes(self.check_q(q))[self.n] @ self.M
 
-    def jacobian_space(self, q: Sequence[float]) -> np.ndarray:
+    def jacobian_space(self, q: JointVector) -> np.ndarray:
         """Spatial Jacobian, eq. 4 (6xn, ``[w; v]``, base frame)."""
         return self.fk_and_jacobian(q)[1]
 
-    def jacobian_body(self, q: Sequence[float]) -> np.ndarray:
+    def jacobian_body(self, q: JointVector) -> np.ndarray:
         """Body Jacobian (6xn, ``[w; v]``, end-effector frame)."""
         T, Js = self.fk_and_jacobian(q)
         return Adjoint(TransInv(T)) @ Js
 
-    def task_jacobian(self, q: Sequence[float], *, full: bool = False) -> np.ndarray:
+    def task_jacobian(self, q: JointVector, *, full: bool = False) -> np.ndarray:
         """Position task Jacobian 3xn (``full``: 6xn ``[p_dot; w]``), base frame."""
         return self.fk_and_task_jacobian(q, full=full)[1]
 
-    def fk_world(self, q: Sequence[float], T_world_base: np.ndarray) -> np.ndarray:
+    def fk_world(self, q: JointVector, T_world_base: np.ndarray) -> np.ndarray:
         """End-effector pose in the world given the measured base (torso) pose."""
         return np.asarray(T_world_base, float) @ self.fk(q)
 
-    def ee_position_world(self, q: Sequence[float], T_world_base: np.ndarray) -> np.ndarray:
+    def ee_position_world(self, q: JointVector, T_world_base: np.ndarray) -> np.ndarray:
         """End-effector position in the world (3,) from the torso pose and FK."""
         T = self.fk(q)
         Tb = np.asarray(T_world_base, float)
         return Tb[:3, :3] @ T[:3, 3] + Tb[:3, 3]
 
-    def jacobian_world(self, q: Sequence[float], T_world_base: np.ndarray) -> np.ndarray:
+    def jacobian_world(self, q: JointVector, T_world_base: np.ndarray) -> np.ndarray:
         """Spatial Jacobian expressed in the world frame (6xn, ``[w; v]``), torso held still."""
         return Adjoint(np.asarray(T_world_base, float)) @ self.jacobian_space(q)
