@@ -14,6 +14,8 @@ import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
+from fuzzypi_common.stamps import seconds, split_ns
+
 from .errors import BagError, DefinitionError, UnknownTypeError
 from .msgdefs import installed_msg_path
 from .reader import BagReader
@@ -27,9 +29,14 @@ def _size(n: int) -> str:
     return f'{n} B'
 
 
+def _seconds(ns: int) -> str:
+    sec, nanosec = split_ns(ns)
+    return f'{sec}.{nanosec:09d}'
+
+
 def _stamp(ns: int) -> str:
-    when = datetime.fromtimestamp(ns / 1e9, timezone.utc).strftime('%b %e %Y %H:%M:%S')
-    return f'{when}.{ns % 1_000_000_000:09d} ({ns // 1_000_000_000}.{ns % 1_000_000_000:09d})'
+    when = datetime.fromtimestamp(seconds(ns), timezone.utc).strftime('%b %e %Y %H:%M:%S')
+    return f'{when}.{split_ns(ns)[1]:09d} ({_seconds(ns)})'
 
 
 def describe(bag: BagReader) -> str:
@@ -52,7 +59,7 @@ def describe(bag: BagReader) -> str:
         f'{"Bag size:":{width}}{_size(bag.mcap_path.stat().st_size)}',
         f'{"Storage id:":{width}}mcap',
         f'{"ROS Distro:":{width}}{distro}',
-        f'{"Duration:":{width}}{bag.duration_ns // 10**9}.{bag.duration_ns % 10**9:09d}s',
+        f'{"Duration:":{width}}{_seconds(bag.duration_ns)}s',
         f'{"Start:":{width}}{_stamp(bag.start_ns)}',
         f'{"End:":{width}}{_stamp(bag.end_ns)}',
         f'{"Messages:":{width}}{bag.message_count}',

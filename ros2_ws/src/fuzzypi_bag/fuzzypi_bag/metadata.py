@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
+from fuzzypi_common.stamps import NS_PER_S, split_ns
 
 from .errors import BagFormatError
 
@@ -40,12 +41,13 @@ INFINITE_NS = 2**63 - 1
 def duration_map(ns: int) -> dict[str, int]:
     """A QoS duration as rosbag2 v9 writes it: ``{sec, nsec}`` (infinite: 9223372036 / ...807)."""
     ns = INFINITE_NS if ns < 0 or ns > INFINITE_NS else int(ns)
-    return {'sec': ns // 1_000_000_000, 'nsec': ns % 1_000_000_000}
+    sec, nsec = split_ns(ns)
+    return {'sec': sec, 'nsec': nsec}
 
 
 def duration_ns(value: dict[str, int]) -> int:
     """Inverse of :func:`duration_map`."""
-    return int(value.get('sec', 0)) * 1_000_000_000 + int(value.get('nsec', 0))
+    return int(value.get('sec', 0)) * NS_PER_S + int(value.get('nsec', 0))
 
 
 def qos_yaml(profiles: Sequence[dict]) -> str:

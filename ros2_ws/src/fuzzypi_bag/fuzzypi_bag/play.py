@@ -23,6 +23,7 @@ import time
 from collections.abc import Iterator
 
 import rclpy
+from fuzzypi_common.stamps import period_ns, seconds, set_stamp
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -140,19 +141,19 @@ class Player(Node):
         self.get_logger().warn(f'starting without {self.wait_subs} subscriber(s) on every topic')
 
     def play_once(self, stop: list[bool]) -> None:
-        start_ns = self.bag.start_ns + round(self.offset * 1e9)
+        start_ns = self.bag.start_ns + period_ns(self.offset)
         clock_ns = -1
         t0 = None
         for m in read_ahead(self.bag.raw(self.played, start_ns=start_ns), stop):
             if stop:
                 return
             if t0 is None:
-                t0 = time.monotonic() - (m.log_time - start_ns) / 1e9 / self.rate
-            sleep_until(t0 + (m.log_time - start_ns) / 1e9 / self.rate, stop)
+                t0 = time.monotonic() - seconds(m.log_time - start_ns) / self.rate
+            sleep_until(t0 + seconds(m.log_time - start_ns) / self.rate, stop)
             if self.clock_pub is not None and m.log_time > clock_ns:
                 clock_ns = m.log_time
                 msg = Clock()
-                msg.clock.sec, msg.clock.nanosec = divmod(clock_ns, 1_000_000_000)
+                set_stamp(msg.clock, clock_ns)
                 self.clock_pub.publish(msg)
             self.pubs[m.topic].publish(m.data)
             self.published[m.topic] += 1

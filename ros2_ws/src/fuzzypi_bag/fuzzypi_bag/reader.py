@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
+from fuzzypi_common.stamps import seconds, to_ns
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from zstandard import ZstdError
@@ -325,7 +326,7 @@ def _compile_path(path: str):
 
 def _to_number(value: Any) -> Any:
     if hasattr(value, 'sec') and hasattr(value, 'nanosec'):
-        return value.sec + value.nanosec * 1e-9
+        return seconds(to_ns(value))
     if isinstance(value, np.ndarray):
         return value.astype(float)
     if isinstance(value, (list, tuple)):
