@@ -11,10 +11,11 @@
   <exec_depend>fuzzypi_common</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
-  <!-- the synthetic test/benchmark publisher (tests/bag_synth.py) -->
-  <test_depend>sensor_msgs</test_depend>
-  <test_depend>geometry_msgs</test_depend>
-  <test_depend>fuzzypi_msgs</test_depend>
+  <!-- the types of config/bag.yaml's topic_types, subscribed before their publishers exist -->
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>fuzzypi_msgs</exec_depend>
   <!-- PyPI: rosbags 0.11.9, mcap 1.6.0 (+ zstandard), mcap-ros2-support (tests) -->
   <exec_depend>python3-rosbags</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
