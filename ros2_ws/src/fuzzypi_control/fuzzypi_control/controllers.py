@@ -101,6 +101,14 @@ class ControllerConfig:
     momentum_signal: MomentumSignal
     momentum_filter_tau: float  # [s] low-pass on s_dot, 0 = none (the paper)
 
+    def summary(self) -> str:
+        """One line for a node's start-up log."""
+        return (
+            f'mode {self.mode.value}, kp {self.kp}, ki {self.ki}, anti-windup '
+            f'{self.anti_windup.value}, speed limit {self.speed_limit} m/s, feed-forward '
+            f'{self.feedforward}, trajectory {self.trajectory.duration:.2f} s'
+        )
+
 
 class AxisState(NamedTuple):
     """One axis of one step: the fields of fuzzypi_msgs/FuzzyPIAxis."""

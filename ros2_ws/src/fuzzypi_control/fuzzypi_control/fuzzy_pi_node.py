@@ -105,12 +105,7 @@ class FuzzyPINode(Node):
             Vector3Stamped, '/torso/angular_momentum', self._on_momentum, CONTRACT_QOS
         )
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        cfg = self.core.controller.config
-        self.get_logger().info(
-            f'mode {cfg.mode.value}, kp {cfg.kp}, ki {cfg.ki}, anti-windup '
-            f'{cfg.anti_windup.value}, speed limit {cfg.speed_limit} m/s, feed-forward '
-            f'{cfg.feedforward}, trajectory {cfg.trajectory.duration:.2f} s'
-        )
+        self.get_logger().info(self.core.controller.config.summary())
 
     @property
     def rejected(self) -> int:

@@ -123,6 +123,13 @@ class IKConfig:
                 ) from exc
         return cls(**values)
 
+    def summary(self) -> str:
+        """One line for a node's start-up log."""
+        return (
+            f'{"6-D" if self.full_pose else "position"} task, {self.singular_value_mode} below '
+            f'sigma {self.singular_value_threshold}, JLA k={self.jla_gain} p={self.jla_p}'
+        )
+
     def __post_init__(self) -> None:
         if self.singular_value_mode not in ('damped', 'truncated'):
             raise IKConfigError(

@@ -92,12 +92,10 @@ class IKNode(Node):
         # 20 ms resolution: a 0.1 s timeout fires within 0.12 s.
         self.create_timer(0.02, self._check_timeout, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        c = self.core.solver.config
         self.get_logger().info(
             f'IK on {robot.base_link} -> {robot.ee_link} ({len(robot.arm_joints)} joints), '
-            f'{"6-D" if c.full_pose else "position"} task, {c.singular_value_mode} below '
-            f'sigma {c.singular_value_threshold}, JLA k={c.jla_gain} p={c.jla_p}, commands from '
-            f'{own.cmd_topic}, cmd_timeout {self.cmd_timeout} s'
+            f'{self.core.solver.config.summary()}, commands from {own.cmd_topic}, '
+            f'cmd_timeout {self.cmd_timeout} s'
         )
 
     def _on_set_parameters(self, params):
