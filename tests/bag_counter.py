@@ -13,7 +13,7 @@ import signal
 import sys
 
 import rclpy
-from fuzzypi_bag.record import message_class
+from fuzzypi_bag.topics import message_class
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy

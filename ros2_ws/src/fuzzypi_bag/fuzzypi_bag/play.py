@@ -35,7 +35,7 @@ from rosgraph_msgs.msg import Clock
 from .errors import BagError, ConfigError, DefinitionError, UnknownTypeError
 from .qos import publisher_qos
 from .reader import BagReader
-from .record import CLOCK_TOPIC, message_class
+from .topics import CLOCK_TOPIC, message_class
 
 SPIN_S = 0.0003  # busy-wait this close to a deadline: time.sleep overshoots ~0.1 ms
 READ_AHEAD = 2000  # messages read ahead of the clock by a thread (a chunk takes up to ~8 ms)

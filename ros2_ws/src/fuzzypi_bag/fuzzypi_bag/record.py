@@ -17,13 +17,11 @@ the stored count per topic (also in metadata.yaml, and ``custom_data`` holds the
 
 from __future__ import annotations
 
-import importlib
 import signal
 import sys
 import time
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import NamedTuple
 
 import rclpy
 from fuzzypi_common.stamps import to_ns
@@ -37,52 +35,10 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from .errors import BagError, ConfigError, DefinitionError
-from .msgdefs import complete_definition, split_type
+from .msgdefs import complete_definition
 from .qos import profile_to_map, subscription_qos
 from .storage import BagWriter, WriterOptions
-
-CLOCK_TOPIC = '/clock'
-
-
-def message_class(msgtype: str) -> type:
-    """The Python class of an installed ROS message type (DefinitionError if not installed)."""
-    pkg, name = split_type(msgtype)
-    try:
-        return getattr(importlib.import_module(f'{pkg}.msg'), name)
-    except (ImportError, AttributeError):
-        raise DefinitionError(
-            f'message type {msgtype} is not installed (no {pkg}.msg.{name}).'
-        ) from None
-
-
-class Declared(NamedTuple):
-    """A ``topic_types`` entry: the type, and whether its publishers latch (transient local)."""
-
-    msgtype: str
-    latched: bool
-
-
-def parse_topic_types(entries: list[str]) -> dict[str, Declared]:
-    """``['/ee/pose:geometry_msgs/msg/PoseStamped', '/x:std_msgs/msg/String:transient_local']``
-    -> ``{topic: Declared}``, checked. ``:transient_local`` marks a latched topic (a node's
-    effective parameters): subscribed transient local, so its one message is never missed."""
-    out = {}
-    for entry in entries:
-        topic, sep, rest = entry.partition(':')
-        msgtype, _, durability = rest.partition(':')
-        if not sep or not topic.startswith('/') or not msgtype:
-            raise ConfigError(f'topic_types entry {entry!r} is not /topic:pkg/msg/Type.')
-        if durability not in ('', 'volatile', 'transient_local'):
-            raise ConfigError(
-                f'topic_types entry {entry!r}: durability must be volatile or transient_local.'
-            )
-        split_type(msgtype)  # DefinitionError for a malformed name
-        out[topic] = Declared(msgtype, durability == 'transient_local')
-    return out
-
-
-def is_hidden(topic: str) -> bool:
-    return any(part.startswith('_') for part in topic.split('/'))
+from .topics import CLOCK_TOPIC, is_hidden, message_class, parse_topic_types
 
 
 class Recorder(Node):
