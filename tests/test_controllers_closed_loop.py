@@ -1,78 +1,23 @@
-"""The controller core closing the loop in-process on the real plant: PyBullet humanoid + IK.
+"""The controller closing the loop in-process on the real plant: PyBullet humanoid + IK.
 
-No ROS: HumanoidWorld (fuzzypi_sim.world) -> FK -> EndEffectorController -> IKSolver -> world,
-the 10 s reach with the 5 kg tool, once per mode. It checks what the tuned rule base
-(config/fuzzy_rules.yaml) was tuned for: the gains really are scheduled, they do not ring at
-the control rate (the limit cycle the s_dot low-pass removes), and the Fuzzy-PI tracks Z better
-than the PI after 6 s (the paper's Table 2 claim) with Y unchanged (fixed gains in both).
+No ROS: the batch runner (the one control step the nodes run, fuzzypi_control.control_step)
+drives HumanoidWorld through the paper's 10 s reach, per condition and mode. It checks what the
+tuned rule base (config/fuzzy_rules.yaml) was tuned for and what the report claims: the gains
+really are scheduled, they do not ring at the control rate (the limit cycle the s_dot low-pass
+removes), and after 6 s the Fuzzy-PI tracks X and Z better than the PI in both conditions (Z by
+more than 10 %), with Y unchanged (fixed gains in both).
 """
 
 from __future__ import annotations
 
-from dataclasses import fields
-from pathlib import Path
-
 import numpy as np
 import pytest
-import yaml
+from fuzzypi_experiments.batch import run_case
+from fuzzypi_experiments.experiment import experiment_cases
+from fuzzypi_experiments.metrics import mean_abs_deviation
 
 pytestmark = pytest.mark.slow
-ROOT = Path(__file__).resolve().parents[1]
-STEPS = 2500  # 10 s at 4 ms
-
-
-def ros_params(name: str, node: str) -> dict:
-    data = yaml.safe_load((ROOT / 'config' / name).read_text())
-    out: dict = {}
-    for section in ('/**', node):
-        out.update((data.get(section) or {}).get('ros__parameters') or {})
-    return out
-
-
-def run(mode: str, payload: float) -> np.ndarray:
-    pb = pytest.importorskip('pybullet')
-    from fuzzypi_control.config import config_from_parameters
-    from fuzzypi_control.controllers import EndEffectorController
-    from fuzzypi_control.ik import IKConfig, IKSolver
-    from fuzzypi_control.kinematics import ArmKinematics
-    from fuzzypi_sim.world import HumanoidWorld, WorldConfig
-
-    robot = ros_params('robot.yaml', 'sim_node')
-    urdf = str(ROOT / robot['urdf_path'])
-    kin = ArmKinematics.from_urdf(urdf, robot['base_link'], robot['ee_link'], robot['arm_joints'])
-    solver = IKSolver(kin, IKConfig.from_mapping(ros_params('ik.yaml', 'ik_node')))
-    params = ros_params('fuzzy_pi.yaml', 'fuzzy_pi_node')
-    params.update(
-        mode=mode,
-        rules_path=str(ROOT / params['rules_path']),
-        trajectory_path=str(ROOT / params['trajectory_path']),
-    )
-    ctrl = EndEffectorController(config_from_parameters(params))
-    known = {f.name for f in fields(WorldConfig)}
-    sim = {
-        k: tuple(v) if isinstance(v, list) else v
-        for k, v in ros_params('sim.yaml', 'sim_node').items()
-        if k in known
-    }
-    sim.update(payload_mass=payload, urdf_path=urdf)
-    rows = []
-    with HumanoidWorld(WorldConfig(**sim)) as world:
-        s = world.state()
-        for _ in range(STEPS):
-            q = s.position_of(robot['arm_joints'])
-            R = np.array(pb.getMatrixFromQuaternion(s.torso_orientation)).reshape(3, 3)
-            p_world = R @ kin.fk(q)[:3, 3] + s.torso_position
-            out = ctrl.update(s.time, p_world, s.angular_momentum)
-            assert out.accepted
-            rows.append([s.time, *out.desired, *p_world, out.axes[0].kp, out.axes[2].kp])
-            s = world.step(solver.solve(q, R.T @ out.velocity, 0.004).qdot)
-            assert not s.fallen
-    return np.array(rows)
-
-
-def late_deviation(r: np.ndarray) -> np.ndarray:
-    late = r[:, 0] >= 6.0
-    return np.abs(r[late, 1:4] - r[late, 4:7]).mean(axis=0)
+CASES = {case.name: case for case in experiment_cases()[0]}
 
 
 def chatter(gain: np.ndarray) -> float:
@@ -81,14 +26,16 @@ def chatter(gain: np.ndarray) -> float:
     return float(np.mean((d[1:] * d[:-1] < 0) & (np.abs(d[1:]) > 0.01) & (np.abs(d[:-1]) > 0.01)))
 
 
-def test_fuzzy_pi_schedules_smooth_gains_and_beats_pi_in_z_with_the_tool():
-    pi, fz = run('pi', 5.0), run('fuzzy_pi', 5.0)
-    dev_pi, dev_fz = late_deviation(pi), late_deviation(fz)
-    print(f'mean |deviation| after 6 s, 5 kg: PI {dev_pi.round(5)}, Fuzzy-PI {dev_fz.round(5)}')
-    assert np.all(pi[:, 7:9] == 1.0)
-    assert np.ptp(fz[:, 7]) > 0.3 and np.ptp(fz[:, 8]) > 0.3  # Kp_x and Kp_z are scheduled
-    assert chatter(fz[:, 7]) < 0.01 and chatter(fz[:, 8]) < 0.01
-    assert dev_fz[2] < 0.9 * dev_pi[2]  # Z: the axis the paper's fuzzy gains help most
-    assert dev_fz[0] < 1.05 * dev_pi[0]
-    assert dev_fz[1] == pytest.approx(dev_pi[1], rel=0.2)  # Y: fixed gains in both modes
-    assert np.all(late_deviation(fz) < 0.05)
+@pytest.mark.parametrize('condition', ['no_mass', 'mass'])
+def test_fuzzy_pi_schedules_smooth_gains_and_beats_pi_in_x_and_z(condition):
+    pi = run_case(CASES[f'{condition}_pi'], 10.0)
+    fz = run_case(CASES[f'{condition}_fuzzy_pi'], 10.0)
+    dev_pi, dev_fz = mean_abs_deviation(pi, 6.0), mean_abs_deviation(fz, 6.0)
+    print(f'mean |deviation| after 6 s, {condition}: PI {dev_pi}, Fuzzy-PI {dev_fz}')
+    assert np.all(pi.kp == pi.kp[0]) and np.all(pi.ki == pi.ki[0])  # PI: fixed gains
+    assert np.ptp(fz.kp[:, 0]) > 0.3 and np.ptp(fz.kp[:, 2]) > 0.3  # Kp_x and Kp_z scheduled
+    assert np.ptp(fz.kp[:, 1]) == 0.0  # Y: fixed in both modes
+    assert chatter(fz.kp[:, 0]) < 0.01 and chatter(fz.kp[:, 2]) < 0.01
+    assert dev_fz['z'] < 0.9 * dev_pi['z']  # Z: the axis the paper's fuzzy gains help most
+    assert dev_fz['x'] < dev_pi['x']  # X: better, as the report says
+    assert dev_fz['y'] == pytest.approx(dev_pi['y'], rel=0.2)  # Y: fixed gains in both modes

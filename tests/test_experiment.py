@@ -215,3 +215,25 @@ def test_every_run_replays_identically_with_todays_code(short_experiment):
             f'/arm_controller/commands: {STEPS + 1} recorded, {STEPS + 1} computed, 0 differ'
             in (result.stdout)
         )
+
+
+def test_the_recorded_gains_say_which_controller_ran(short_experiment):
+    """PI never schedules; the Fuzzy-PI schedules X and Z (Y fixed); the ablation's momentum
+    input is held at zero while the full Fuzzy-PI's is not - read from the recorded states."""
+    fields = {f'{g}_{a}': f'axes[{i}].{g}' for i, a in enumerate('xyz') for g in ('kp', 'ki')}
+    fields['s_dot'] = 'axes[0].momentum_change'
+    for condition in ('no_mass', 'mass'):
+        rec = {}
+        for controller in ('pi', 'fuzzy_pi', 'fuzzy_pi_error_only'):
+            with BagReader(short_experiment / 'bags' / f'{condition}_{controller}') as bag:
+                rec[controller] = bag.arrays('/fuzzy_pi/state', fields)
+        pi, fuzzy, ablation = rec['pi'], rec['fuzzy_pi'], rec['fuzzy_pi_error_only']
+        for key in fields:
+            if key != 's_dot':
+                assert np.ptp(pi[key]) == 0.0, (condition, key)  # fixed gains
+        for run in (fuzzy, ablation):
+            for key in ('kp_x', 'ki_x', 'kp_z', 'ki_z'):
+                assert np.ptp(run[key]) > 0.01, (condition, key)  # scheduled
+            assert np.ptp(run['kp_y']) == 0.0 and np.ptp(run['ki_y']) == 0.0  # Y: fixed
+        assert np.all(ablation['s_dot'] == 0.0), condition
+        assert np.abs(fuzzy['s_dot']).max() > 1e-6, condition

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import fuzzypi_sim.world as world_mod  # a broken workspace overlay fails here, never skips
 import numpy as np
 import pytest
 import yaml
@@ -18,7 +19,6 @@ from fuzzypi_control.kinematics import ArmKinematics, matrix_from_pose
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT = yaml.safe_load((ROOT / 'config' / 'robot.yaml').read_text())['/**']['ros__parameters']
-world_mod = pytest.importorskip('fuzzypi_sim.world')
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(300)]
 

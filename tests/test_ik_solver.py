@@ -31,9 +31,10 @@ ROOT = Path(__file__).resolve().parents[1]
 ROBOT = yaml.safe_load((ROOT / 'config' / 'robot.yaml').read_text())['/**']['ros__parameters']
 THOR = ROOT / ROBOT['urdf_path']
 TEST_ARM = ROOT / 'tests' / 'data' / 'seven_dof_arm.urdf'
-MODEL = THOR if THOR.is_file() else TEST_ARM
 DT = ROBOT['control_period']
-KIN = ArmKinematics.from_urdf(MODEL, ROBOT['base_link'], ROBOT['ee_link'], ROBOT['arm_joints'])
+# The humanoid's URDF must be there (a missing model is a broken checkout, not a reason to test
+# another arm): from_urdf raises KinematicsError naming the file.
+KIN = ArmKinematics.from_urdf(THOR, ROBOT['base_link'], ROBOT['ee_link'], ROBOT['arm_joints'])
 LO, HI = KIN.limits.lower, KIN.limits.upper
 ELBOW = ROBOT['arm_joints'].index('r_elbow_pitch')
 
