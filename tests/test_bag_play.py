@@ -74,10 +74,17 @@ def test_replay_rerecord_is_byte_identical_with_original_timing(bag_a, tmp_path)
               f'p99 {np.percentile(pub_us, 99):.0f} us')  # fmt: skip
         # The whole replay lasts what the recording lasted.
         assert abs((lb[-1] - lb[0]) - (la[-1] - la[0])) < 50e6
-        # Global interleaving of topics: same order when sorted by log time (ties kept).
-        order_a = [m.data for m in a.raw()]
-        order_b = [m.data for m in b.raw()]
-        assert sorted(order_a) == sorted(order_b)
+        # Global interleaving of topics: B's log order follows A's steps. Each payload is unique
+        # (stamped), so its step in A is known; within one step the topics' DDS readers may
+        # swap (no order is promised there), across steps the order must hold. A loaded machine
+        # may delay one reader by a step now and then: at most 1 % of messages, never by more.
+        step_in_a = {m.data: m.log_time for m in a.raw()}
+        steps_b = np.array([step_in_a[m.data] for m in b.raw()], dtype=np.int64)
+        assert len(steps_b) == len(step_in_a)
+        behind = np.maximum.accumulate(steps_b) - steps_b  # how far a message came late [ns]
+        period = int(np.median(np.diff(la)))
+        assert behind.max() <= period, behind.max()
+        assert np.count_nonzero(behind) <= 0.01 * len(steps_b), np.count_nonzero(behind)
 
 
 def test_topic_selection_offset_rate_remap_and_clock(bag_a, tmp_path):
