@@ -4,13 +4,19 @@ No ROS and no PyBullet in this module. ``WorldConfig`` is frozen and checks itse
 bad value raises :class:`~fuzzypi_sim.errors.SimConfigError` naming its key.
 :meth:`WorldConfig.from_parameters` builds one from flat ROS parameters (config/robot.yaml +
 config/sim.yaml), as ``sim_node`` and the in-process batch runner both do.
+
+The realism settings (sensor noise and bias, transport delay, actuator bandwidth and torque,
+lower-body compliance, a push, a payload picked up mid-run; :data:`REALISM`) are all off by
+default, so that the default world is the one the paper's experiment ran on. Their noise is
+seeded (``noise_seed``), one stream per sensor: the same seed gives the same noise sequence
+whatever the controller does (common random numbers).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 from fuzzypi_sim.errors import SimConfigError
 
@@ -54,6 +60,12 @@ DEFAULT_HOLD_POSTURE = {
 # damps the slow whole-body sway on the ankles: their explicit kd must stay small, since a foot
 # that lifts has almost no inertia beyond the joint.
 DEFAULT_JOINT_FRICTION = {'ankle_pitch': 2.0, 'ankle_roll': 2.0}
+
+# The joints that lower_body_stiffness_scale / lower_body_damping_scale soften (names without
+# their l_/r_ prefix): those of a series-elastic humanoid's sway (THOR-RD's ankles, hips and
+# waist). The knees stay as stiff as they are: they carry the body's weight, and softer knees
+# crouch rather than sway.
+LOWER_BODY = ('waist_yaw', 'hip_yaw', 'hip_roll', 'hip_pitch', 'ankle_pitch', 'ankle_roll')
 
 # PD gains (kp N m/rad, kd N m s/rad) of the holding servos, by joint name without its l_/r_
 # prefix. Legs: stiff enough to stand with margin over gravity's toppling stiffness m g h
@@ -104,9 +116,67 @@ PARAMETER_SCALARS = (
     'noise_seed',
     'fall_tilt',
     'fall_height',
+    'encoder_noise',
+    'encoder_counts',
+    'transport_delay',
+    'arm_bandwidth_scale',
+    'arm_torque_scale',
+    'lower_body_stiffness_scale',
+    'lower_body_damping_scale',
+    'push_force',
+    'push_start',
+    'push_duration',
+    'payload_pickup_time',
 )
-PARAMETER_VECTORS = ('initial_arm', 'arm_kv', 'arm_ki', 'payload_offset')
+PARAMETER_VECTORS = (
+    'initial_arm',
+    'arm_kv',
+    'arm_ki',
+    'payload_offset',
+    'gyro_bias',
+    'accel_bias',
+    'push_direction',
+    'foot_links',
+)
 PARAMETER_MAPS = ('hold_gains', 'joint_friction', 'hold_posture')  # one parameter per key
+# The realism settings (config/sim.yaml; a scenario's ``realism`` and ``payload`` sections):
+# each off at its default.
+REALISM = (
+    'encoder_noise',
+    'encoder_counts',
+    'gyro_noise',
+    'accel_noise',
+    'gyro_bias',
+    'accel_bias',
+    'noise_seed',
+    'transport_delay',
+    'arm_bandwidth_scale',
+    'arm_torque_scale',
+    'lower_body_stiffness_scale',
+    'lower_body_damping_scale',
+    'push_force',
+    'push_direction',
+    'push_start',
+    'push_duration',
+    'payload_pickup_time',
+)
+# Realism that acts only after step 0: the settled stance of step 0 does not depend on it.
+AFTER_STEP_0 = (
+    'encoder_noise',
+    'encoder_counts',
+    'gyro_noise',
+    'accel_noise',
+    'gyro_bias',
+    'accel_bias',
+    'noise_seed',
+    'transport_delay',
+    'push_force',
+    'push_direction',
+    'push_start',
+    'push_duration',
+    'fall_tilt',
+    'fall_height',
+)
 
 
 def _finite_number(value: object, name: str) -> float:
@@ -132,6 +202,8 @@ def _map_value(key: str, value: object) -> object:
 
 def _convert(name: str, kind: type, value: object) -> object:
     """``kind(value)`` (a parameter as its default's type), or an error naming the key."""
+    if kind is int and isinstance(value, float) and not value.is_integer():
+        raise SimConfigError(f'{name} must be a whole number, got {value!r}')
     try:
         return kind(value)
     except (TypeError, ValueError) as exc:
@@ -173,6 +245,24 @@ class WorldConfig:
     noise_seed: int = 0
     fall_tilt: float = 0.6  # torso tilt from upright that counts as fallen [rad]
     fall_height: float = 0.6  # torso origin height below which the robot has fallen [m]
+    # The feet: their soles (collision boxes) span the support polygon, their ground contacts
+    # give the centre of pressure.
+    foot_links: tuple[str, ...] = ('l_foot', 'r_foot')
+    # ---- realism, each off at its default (reasons and typical values: config/sim.yaml) ----
+    encoder_noise: float = 0.0  # std of white noise on every reported joint position [rad]
+    encoder_counts: int = 0  # encoder counts per revolution; 0 = positions not quantised
+    gyro_bias: tuple[float, float, float] = (0.0, 0.0, 0.0)  # IMU rate bias, torso frame [rad/s]
+    accel_bias: tuple[float, float, float] = (0.0, 0.0, 0.0)  # specific force bias [m/s^2]
+    transport_delay: int = 0  # control periods between a state's sensors and its command acting
+    arm_bandwidth_scale: float = 1.0  # arm velocity loops' bandwidth: kv * s, ki * s^2
+    arm_torque_scale: float = 1.0  # arm torque limits as a fraction of the URDF effort limits
+    lower_body_stiffness_scale: float = 1.0  # kp of LOWER_BODY's holding servos
+    lower_body_damping_scale: float = 1.0  # kd of LOWER_BODY's holding servos
+    push_force: float = 0.0  # push on the torso's centre of mass [N]; 0 = none
+    push_direction: tuple[float, float, float] = (1.0, 0.0, 0.0)  # world frame, normalised
+    push_start: float = 0.0  # sim time of the push's start [s] (step 0 is t = 0)
+    push_duration: float = 0.0  # [s]
+    payload_pickup_time: float = 0.0  # sim time the payload is picked up [s]; 0 = from the start
 
     def __post_init__(self) -> None:
         if not (self.physics_step > 0 and math.isfinite(self.physics_step)):
@@ -198,6 +288,7 @@ class WorldConfig:
         for name in ('settle_time', 'gyro_noise', 'accel_noise'):
             if not getattr(self, name) >= 0:
                 raise SimConfigError(f'{name} must be >= 0, got {getattr(self, name)}')
+        self._check_realism()
         for joint, gains in self.hold_gains.items():
             finite_tuple(gains, 2, f'hold_gains.{joint} (kp, kd)')
         for joint, q in self.hold_posture.items():
@@ -205,6 +296,59 @@ class WorldConfig:
         for joint, torque in self.joint_friction.items():
             if not _finite_number(torque, f'joint_friction.{joint}') >= 0:
                 raise SimConfigError(f'joint_friction.{joint} must be >= 0 N m, got {torque}')
+
+    def _check_realism(self) -> None:
+        for name in ('gyro_bias', 'accel_bias', 'push_direction'):
+            object.__setattr__(self, name, finite_tuple(getattr(self, name), 3, name))
+        object.__setattr__(self, 'foot_links', tuple(str(f) for f in self.foot_links))
+        units = {
+            'encoder_noise': 'rad',
+            'push_force': 'N',
+            'push_start': 's',
+            'push_duration': 's',
+            'payload_pickup_time': 's',
+            'lower_body_damping_scale': '',
+        }
+        for name, unit in units.items():
+            value = _finite_number(getattr(self, name), name)
+            if value < 0:
+                raise SimConfigError(f'{name} must be >= 0 {unit}'.rstrip() + f', got {value}')
+        for name in ('arm_bandwidth_scale', 'arm_torque_scale', 'lower_body_stiffness_scale'):
+            if not _finite_number(getattr(self, name), name) > 0:
+                raise SimConfigError(f'{name} must be > 0, got {getattr(self, name)}')
+        for name in ('encoder_counts', 'transport_delay', 'noise_seed'):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise SimConfigError(f'{name} must be a whole number >= 0, got {value!r}')
+        if self.encoder_counts == 1:
+            raise SimConfigError('encoder_counts must be 0 (no quantisation) or >= 2, got 1')
+        if self.push_force > 0 and not math.hypot(*self.push_direction) > 0:
+            raise SimConfigError(f'push_direction must not be zero, got {self.push_direction}')
+        if self.payload_pickup_time > 0 and not self.payload_mass > 0:
+            raise SimConfigError(
+                f'payload_pickup_time {self.payload_pickup_time} s needs a payload_mass > 0 kg'
+            )
+
+    @property
+    def realism(self) -> dict[str, object]:
+        """The realism settings that differ from their defaults (empty: the default world)."""
+        default = WorldConfig()
+        return {n: getattr(self, n) for n in REALISM if getattr(self, n) != getattr(default, n)}
+
+    @property
+    def settle_key(self) -> tuple:
+        """Every field the settled stance of step 0 depends on (the settle cache's key)."""
+        values = []
+        for f in fields(self):
+            if f.name in AFTER_STEP_0:
+                continue
+            value = getattr(self, f.name)
+            if f.name == 'payload_pickup_time':
+                value = value > 0  # picked up later: the stance settles without the payload
+            elif isinstance(value, Mapping):
+                value = tuple(sorted(value.items()))
+            values.append((f.name, value))
+        return tuple(values)
 
     @property
     def physics_steps(self) -> int:

@@ -2,7 +2,8 @@
 
 * :func:`model_urdf_text`: the robot's URDF (``urdf_path``, resolved by
   :func:`fuzzypi_common.paths.resolve_path`), plus, when ``payload_mass > 0``, a solid-sphere link
-  ``payload`` fixed to ``ee_link`` (:func:`with_payload`). Both plants load this same text.
+  ``payload`` fixed to ``ee_link`` (:func:`with_payload`; of :data:`PICKUP_MASS_BEFORE` until it
+  is picked up, when ``payload_pickup_time > 0``). Both plants load this same text.
 * :func:`joint_tables`: from PyBullet's joint infos of the loaded robot and the config, every
   per-joint array the servos use (:class:`JointTables`), checked against the model: a missing
   joint or link raises :class:`~fuzzypi_sim.errors.ModelError`, a posture outside the limits or a
@@ -20,10 +21,11 @@ import numpy as np
 import pybullet as pb
 from fuzzypi_common.paths import resolve_path
 
-from fuzzypi_sim.config import WorldConfig
+from fuzzypi_sim.config import LOWER_BODY, WorldConfig
 from fuzzypi_sim.errors import ModelError, SimConfigError
 
 PACKAGE = 'fuzzypi_sim'
+PICKUP_MASS_BEFORE = 1e-6  # [kg] a payload before it is picked up (1 mg: no effect measured)
 
 
 class ModelConfig(Protocol):
@@ -77,8 +79,13 @@ def model_urdf_text(config: ModelConfig) -> str:
     except OSError as err:
         raise ModelError(f'cannot read URDF {path}: {err}') from err
     if config.payload_mass > 0:
+        # A payload picked up mid-run is in the model from the start, as good as massless until
+        # the world gives it its mass (PyBullet's changeDynamics). Not 0 kg: a link made massless
+        # by changeDynamics leaves the stance visibly off that of the robot without it.
+        later = getattr(config, 'payload_pickup_time', 0.0) > 0
+        mass = PICKUP_MASS_BEFORE if later else config.payload_mass
         text = with_payload(
-            text, config.ee_link, config.payload_mass, config.payload_offset, config.payload_radius
+            text, config.ee_link, mass, config.payload_offset, config.payload_radius
         )
     return text
 
@@ -161,10 +168,18 @@ def joint_tables(infos: Sequence[tuple], base_name: str, cfg: WorldConfig) -> Jo
         if key not in cfg.hold_gains:
             raise SimConfigError(f'no hold_gains entry for joint {name!r} (or {key!r})')
         kp[i], kd[i] = cfg.hold_gains[key]
-    kv = np.array(cfg.arm_kv)
+        if name in LOWER_BODY or name.split('_', 1)[1] in LOWER_BODY:
+            kp[i] *= cfg.lower_body_stiffness_scale  # realism: a series-elastic body's sway
+            kd[i] *= cfg.lower_body_damping_scale
+    # Realism, actuator bandwidth: a PI velocity loop on an inertia M has the natural frequency
+    # sqrt(ki / M) and the damping kv / (2 sqrt(ki M)); kv * s and ki * s^2 scale the first by s
+    # and keep the second.
+    s = cfg.arm_bandwidth_scale
+    kv = np.array(cfg.arm_kv) * s
     damping = kd.copy()
     damping[arm] = kv
-    ki = np.array(cfg.arm_ki)
+    ki = np.array(cfg.arm_ki) * (s * s)
+    effort_limits[arm] *= cfg.arm_torque_scale  # realism: weaker arm actuators
     friction = [by_key(cfg.joint_friction, n, 0.0) for n in joint_names]  # >= 0: WorldConfig
     upper_body = subtree(infos, link_index, cfg.base_link)
     # Implicit damping for the joints moving torso-subtree links (waist, both arms). The legs

@@ -31,6 +31,17 @@ class WorldState:
     imu_linear_acceleration: np.ndarray  # specific force in the torso frame [m/s^2]
     angular_momentum: np.ndarray  # upper body about the torso origin, world axes [N m s]
     fallen: bool
+    # What the plant knows beyond the driver contract's sensors (None: a plant without it).
+    # ``positions`` are what the encoders report (with the realism's noise and quantisation);
+    # ``true_positions`` the joints' physical positions.
+    true_positions: np.ndarray | None = None  # [rad]
+    ee_position: np.ndarray | None = None  # end-effector link frame origin in world [m]
+    # Balance: the centre of pressure of all ground contacts (world, on the ground, NaN without
+    # contact), the support polygon (the convex hull of the soles of the feet in contact, world
+    # x-y, counter-clockwise, (0, 2) with no foot down) and each foot's normal force [N].
+    cop: np.ndarray | None = None  # (3,) [m]
+    support_polygon: np.ndarray | None = None  # (K, 2) [m]
+    foot_forces: np.ndarray | None = None  # (feet,) [N]
 
     @property
     def torso_pitch(self) -> float:

@@ -41,7 +41,36 @@ API (what ``sim_node`` and the in-process batch runner both drive)::
   Commands beyond a joint's velocity limit are clamped; wrong length or non-finite values raise
   :class:`~fuzzypi_sim.errors.CommandError` (drivers check commands with
   :func:`fuzzypi_sim.commands.check_command` first).
-* ``state()`` returns a frozen :class:`WorldState` of the current step.
+* ``state()`` returns the frozen :class:`WorldState` of the current step (measured once per step,
+  so its sensor noise is drawn once per step).
+
+Realism (``WorldConfig``, each off by default; the reasons and values in config/sim.yaml), all
+here, so that ``sim_node`` and the batch runner, which both step this class, see the same:
+
+* sensors: ``state().positions`` are the encoders' (white noise ``encoder_noise``, then
+  quantised to ``encoder_counts`` per revolution; ``true_positions`` are the physical ones), the
+  IMU's rate and specific force carry ``gyro_bias`` / ``accel_bias`` and white noise. One seeded
+  stream per sensor (``numpy`` Generators spawned from ``noise_seed``), drawn once per step
+  whatever the commands: two controllers run with the same seed see the same noise.
+* ``transport_delay``: the command given with state k acts during control period k + N (zero
+  before), the sensors-to-actuators delay of a real control loop.
+* ``arm_bandwidth_scale`` / ``arm_torque_scale``: the arm's velocity loops (kv, ki) and torque
+  limits; ``lower_body_stiffness_scale`` / ``lower_body_damping_scale``: the holding servos of the
+  ankles, hips and waist (:mod:`fuzzypi_sim.model` applies them).
+* ``push_*``: a force on the torso's centre of mass, world direction, over
+  [push_start, push_start + push_duration) of sim time.
+* ``payload_pickup_time``: the payload (in the model from the start, as good as massless) gets
+  its mass and inertia at that sim time; the stance settled without it.
+
+Balance read-out (``state().cop``, ``support_polygon``, ``foot_forces``): the centre of pressure
+is the normal-force-weighted mean of every robot-ground contact point (PyBullet's contact
+forces), the support polygon the convex hull of the soles (the feet's collision boxes' lower
+faces) of the feet that carry more than :data:`FOOT_CONTACT_FORCE`.
+
+Settle cache: the settled stance of step 0 depends only on ``WorldConfig.settle_key``; the first
+world of a key settles and saves it (``saveBullet``, with the servos' integrators), every later
+reset of the same key in the process restores it (``restoreState``) instead of simulating the
+settle again. The continuation is bit-identical (tested).
 
 Upper-body angular momentum (``upper_body_momentum()``, ``state().angular_momentum``): the torso
 subtree about the torso origin, world axes, as :mod:`fuzzypi_sim.momentum` defines it.
@@ -55,23 +84,88 @@ per reset; the same config and the same commands give bit-identical states.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import math
 import os
+import shutil
 import tempfile
+from collections import deque
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pybullet as pb
 
 from fuzzypi_sim.config import GRAVITY, WorldConfig
-from fuzzypi_sim.errors import CommandError
+from fuzzypi_sim.errors import CommandError, ModelError
 from fuzzypi_sim.model import joint_tables, model_urdf_text
 from fuzzypi_sim.momentum import link_bodies, momentum_about
 from fuzzypi_sim.state import WorldState
 
 __all__ = ['HumanoidWorld', 'WorldConfig', 'WorldState']
+
+FOOT_CONTACT_FORCE = 1.0  # [N] a foot carrying more than this is part of the support polygon
+STREAMS = ('encoder', 'gyro', 'accel')  # one noise stream per sensor, spawned in this order
+
+
+@dataclass(frozen=True)
+class _Settled:
+    """A settled stance: PyBullet's state (a .bullet file) and the arm servos' state."""
+
+    bullet_file: str
+    integral: np.ndarray
+    tau: np.ndarray
+
+
+_SETTLED: dict[tuple, _Settled] = {}
+_CACHE_DIR: list[str] = []
+
+
+def _cache_dir() -> str:
+    if not _CACHE_DIR:
+        _CACHE_DIR.append(tempfile.mkdtemp(prefix='fuzzypi_settled_'))
+        atexit.register(shutil.rmtree, _CACHE_DIR[0], True)
+    return _CACHE_DIR[0]
+
+
+def clear_settle_cache() -> None:
+    """Forget every settled stance (the next world of each key settles again)."""
+    for entry in _SETTLED.values():
+        Path(entry.bullet_file).unlink(missing_ok=True)
+    _SETTLED.clear()
+
+
+def noise_streams(seed: int) -> dict[str, np.random.Generator]:
+    """The sensors' noise generators of ``seed``, one independent stream per sensor."""
+    children = np.random.SeedSequence(seed).spawn(len(STREAMS))
+    return {name: np.random.default_rng(c) for name, c in zip(STREAMS, children, strict=True)}
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain), (K, 2)."""
+    pts = sorted({(float(x), float(y)) for x, y in points})
+    if len(pts) <= 2:
+        return np.array(pts, dtype=float).reshape(-1, 2)
+
+    def half(seq):
+        out: list[tuple[float, float]] = []
+        for p in seq:
+            while (
+                len(out) >= 2
+                and (
+                    (out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
+                    - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])
+                )
+                <= 0
+            ):
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(reversed(pts))
+    return np.array(lower[:-1] + upper[:-1], dtype=float)
 
 
 class HumanoidWorld:
@@ -104,8 +198,24 @@ class HumanoidWorld:
         self._ground = pb.createMultiBody(0, plane, physicsClientId=c)
         pb.changeDynamics(self._ground, -1, lateralFriction=cfg.friction, physicsClientId=c)
         self._load_robot()
-        self._rng = np.random.default_rng(cfg.noise_seed)
+        self._noise = noise_streams(cfg.noise_seed)
         self._step = 0
+        self._pending = deque(np.zeros(len(self._arm)) for _ in range(cfg.transport_delay))
+        settled = _SETTLED.get(cfg.settle_key)
+        if settled is None:
+            self._settle()
+        else:
+            pb.restoreState(fileName=settled.bullet_file, physicsClientId=c)
+            self._integral = settled.integral.copy()
+            self._tau = settled.tau.copy()
+        self._update_damping()
+        self._v_prev = self._torso_kinematics()[2]
+        self._state = self._measure()
+        return self._state
+
+    def _settle(self) -> None:
+        """Let the servos hold the initial posture for ``settle_time``, then cache the stance."""
+        cfg = self.config
         self._integral = np.zeros(len(self._arm))
         self._tau = np.zeros(len(self._movable))
         self._place_on_ground()
@@ -114,9 +224,10 @@ class HumanoidWorld:
             if i % cfg.physics_steps == 0:
                 self._update_damping()
             self._physics_step(zero)
-        self._update_damping()
-        self._v_prev = self._torso_kinematics()[2]
-        return self.state()
+        fd, path = tempfile.mkstemp(suffix='.bullet', dir=_cache_dir())
+        os.close(fd)
+        pb.saveBullet(path, physicsClientId=self._client)
+        _SETTLED[cfg.settle_key] = _Settled(path, self._integral.copy(), self._tau.copy())
 
     def _load_robot(self) -> None:
         cfg, c = self.config, self._client
@@ -175,6 +286,37 @@ class HumanoidWorld:
         self._ub_inertia = np.array([d[2] for d in dyn])
         self.torso_index = self.link_index[cfg.base_link]
         self.ee_index = self.link_index[cfg.ee_link]
+        self._feet = []
+        for name in cfg.foot_links:
+            if name not in self.link_index:
+                raise ModelError(f'foot_links: link {name!r} is not in {cfg.urdf_path}')
+            self._feet.append(self.link_index[name])
+        self._soles = np.array([self._sole_corners(f) for f in self._feet]).reshape(-1, 4, 3)
+        self._readout = [*self._upper_body, *self._feet]  # one getLinkStates per step
+        self._ub_torso = self._upper_body.index(self.torso_index)
+        self._ub_ee = self._upper_body.index(self.ee_index)
+        self._push = (0, 0)
+        if cfg.push_force > 0 and cfg.push_duration > 0:
+            first = round(cfg.push_start / cfg.physics_step)
+            self._push = (first, first + round(cfg.push_duration / cfg.physics_step))
+            d = np.array(cfg.push_direction)
+            self._push_force = (cfg.push_force * d / np.linalg.norm(d)).tolist()
+        self._pickup = -1
+        if cfg.payload_pickup_time > 0:
+            self._pickup = round(cfg.payload_pickup_time / cfg.physics_step)
+            self._payload = self.link_index['payload']
+
+    def _sole_corners(self, foot: int) -> np.ndarray:
+        """The 4 corners of a foot's sole (its collision box's lowest face) in its CoM frame."""
+        shapes = pb.getCollisionShapeData(self.body, foot, physicsClientId=self._client)
+        boxes = [sh for sh in shapes if sh[2] == pb.GEOM_BOX]
+        if not boxes:
+            raise ModelError(f'foot_links: link {foot} has no collision box for a sole')
+        half = np.array(boxes[0][3]) / 2.0
+        pos, orn = boxes[0][5], boxes[0][6]
+        r = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        corners = [(sx * half[0], sy * half[1], -half[2]) for sx in (-1, 1) for sy in (-1, 1)]
+        return np.array([np.array(pos) + r @ np.array(c) for c in corners])
 
     def _place_on_ground(self) -> None:
         """Set the initial posture and lower the upright robot until its lowest point touches."""
@@ -234,12 +376,44 @@ class HumanoidWorld:
         if not np.all(np.isfinite(cmd)):
             raise CommandError(f'arm command must be finite, got {cmd.tolist()}')
         cmd = np.clip(cmd, -self.velocity_limits, self.velocity_limits)
-        self._v_prev = self._torso_kinematics()[2]
+        if self._pending:  # transport delay: the command of N steps ago acts now
+            self._pending.append(cmd)
+            cmd = self._pending.popleft()
+        self._v_prev = self._v
         self._update_damping()
-        for _ in range(self.config.physics_steps):
+        n = self.config.physics_steps
+        for i in range(self._step * n, (self._step + 1) * n):
+            if self._push[0] <= i < self._push[1]:
+                com = pb.getLinkState(self.body, self.torso_index, physicsClientId=self._client)[0]
+                pb.applyExternalForce(
+                    self.body,
+                    self.torso_index,
+                    self._push_force,
+                    com,
+                    pb.WORLD_FRAME,
+                    physicsClientId=self._client,
+                )
+            if i == self._pickup:
+                self._pick_up()
             self._physics_step(cmd)
         self._step += 1
-        return self.state()
+        self._state = self._measure()
+        return self._state
+
+    def _pick_up(self) -> None:
+        """The payload gets its mass and inertia (a solid sphere, as in the model)."""
+        cfg = self.config
+        inertia = 2.0 * cfg.payload_mass * cfg.payload_radius**2 / 5.0
+        pb.changeDynamics(
+            self.body,
+            self._payload,
+            mass=cfg.payload_mass,
+            localInertiaDiagonal=[inertia] * 3,
+            physicsClientId=self._client,
+        )
+        i = self._upper_body.index(self._payload)
+        self._ub_mass[i] = cfg.payload_mass
+        self._ub_inertia[i] = inertia
 
     # ---- read-out -----------------------------------------------------------------------------
     def _torso_kinematics(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -256,40 +430,103 @@ class HumanoidWorld:
         v_origin = np.array(s[6]) + np.cross(w, origin - com)
         return origin, np.array(s[5]), v_origin, w
 
-    def upper_body_momentum(self) -> np.ndarray:
-        """Upper-body angular momentum about the torso origin, world axes [N m s]."""
-        com, rot, v, w = link_bodies(self.body, self._upper_body, self._client)
-        origin = self._torso_kinematics()[0]
-        return momentum_about(origin, self._ub_mass, self._ub_inertia, com, rot, v, w)
-
     def state(self) -> WorldState:
         """The state of the current control step."""
+        return self._state
+
+    def _measure(self) -> WorldState:
+        """Read the physics out once per step; the sensors' realism acts here."""
         cfg, c = self.config, self._client
         states = pb.getJointStates(self.body, self._movable, physicsClientId=c)
-        origin, quat, v, w = self._torso_kinematics()
+        q = np.array([s[0] for s in states])
+        links = pb.getLinkStates(
+            self.body,
+            self._readout,
+            computeLinkVelocity=1,
+            computeForwardKinematics=1,
+            physicsClientId=c,
+        )
+        ub = links[: len(self._upper_body)]
+        com = np.array([s[0] for s in ub])
+        rot = np.array([pb.getMatrixFromQuaternion(s[1]) for s in ub]).reshape(-1, 3, 3)
+        v = np.array([s[6] for s in ub])
+        w_links = np.array([s[7] for s in ub])
+        t = ub[self._ub_torso]
+        origin, quat, w = np.array(t[4]), np.array(t[5]), np.array(t[7])
+        self._v = np.array(t[6]) + np.cross(w, origin - np.array(t[0]))
+        momentum = momentum_about(origin, self._ub_mass, self._ub_inertia, com, rot, v, w_links)
         r = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
-        accel = (v - self._v_prev) / cfg.control_period + np.array([0.0, 0.0, GRAVITY])
+        accel = (self._v - self._v_prev) / cfg.control_period + np.array([0.0, 0.0, GRAVITY])
         gyro = r.T @ w
         acc = r.T @ accel
+        if cfg.gyro_bias != (0.0, 0.0, 0.0):
+            gyro = gyro + np.array(cfg.gyro_bias)
+        if cfg.accel_bias != (0.0, 0.0, 0.0):
+            acc = acc + np.array(cfg.accel_bias)
         if cfg.gyro_noise > 0:
-            gyro = gyro + self._rng.normal(0.0, cfg.gyro_noise, 3)
+            gyro = gyro + self._noise['gyro'].normal(0.0, cfg.gyro_noise, 3)
         if cfg.accel_noise > 0:
-            acc = acc + self._rng.normal(0.0, cfg.accel_noise, 3)
+            acc = acc + self._noise['accel'].normal(0.0, cfg.accel_noise, 3)
+        measured = q
+        if cfg.encoder_noise > 0:
+            measured = measured + self._noise['encoder'].normal(0.0, cfg.encoder_noise, len(q))
+        if cfg.encoder_counts:
+            count = 2.0 * math.pi / cfg.encoder_counts
+            measured = np.round(measured / count) * count
+        cop, polygon, forces = self._balance(links[len(self._upper_body) :])
         tilt = math.acos(max(-1.0, min(1.0, r[2, 2])))
         return WorldState(
             step=self._step,
             time=self._step * cfg.control_period,
             joint_names=self.joint_names,
-            positions=np.array([s[0] for s in states]),
+            positions=measured,
             velocities=np.array([s[1] for s in states]),
             efforts=self._tau.copy(),
             torso_position=origin,
             torso_orientation=quat,
             imu_angular_velocity=gyro,
             imu_linear_acceleration=acc,
-            angular_momentum=self.upper_body_momentum(),
+            angular_momentum=momentum,
             fallen=bool(origin[2] < cfg.fall_height or tilt > cfg.fall_tilt),
+            true_positions=q,
+            ee_position=np.array(ub[self._ub_ee][4]),
+            cop=cop,
+            support_polygon=polygon,
+            foot_forces=forces,
         )
+
+    def _balance(self, feet: Sequence[tuple]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Centre of pressure, support polygon and per-foot normal force (module docstring)."""
+        contacts = pb.getContactPoints(
+            bodyA=self.body, bodyB=self._ground, physicsClientId=self._client
+        )
+        forces = np.zeros(len(self._feet))
+        total, moment = 0.0, np.zeros(3)
+        for p in contacts:
+            fn = p[9]
+            total += fn
+            moment += fn * np.array(p[6])
+            if p[3] in self._feet:
+                forces[self._feet.index(p[3])] += fn
+        cop = moment / total if total > 0 else np.full(3, np.nan)
+        corners = [
+            np.array(f[0])[:, None]
+            + np.array(pb.getMatrixFromQuaternion(f[1])).reshape(3, 3) @ sole.T
+            for f, sole, fn in zip(feet, self._soles, forces, strict=True)
+            if fn > FOOT_CONTACT_FORCE
+        ]
+        polygon = (
+            convex_hull(np.concatenate([c.T for c in corners])[:, :2])
+            if corners
+            else np.zeros((0, 2))
+        )
+        return cop, polygon, forces
+
+    def upper_body_momentum(self) -> np.ndarray:
+        """Upper-body angular momentum about the torso origin, world axes [N m s]."""
+        com, rot, v, w = link_bodies(self.body, self._upper_body, self._client)
+        origin = self._torso_kinematics()[0]
+        return momentum_about(origin, self._ub_mass, self._ub_inertia, com, rot, v, w)
 
     @property
     def client(self) -> int:
