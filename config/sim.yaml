@@ -71,10 +71,52 @@
     joint_friction:
       ankle_pitch: 2.0
       ankle_roll: 2.0
-    # IMU white noise (std) and its seed; 0 = noiseless, the experiments' default.
-    gyro_noise: 0.0      # rad/s
-    accel_noise: 0.0     # m/s^2
+    # ---- Realism: each setting is off at the value below (the paper's experiment ran on this
+    # world). Scenarios (config/scenarios/) switch them on; so can -p on the command line.
+    # Seed of every sensor's noise, one stream per sensor (numpy Generators spawned from it): the
+    # same seed gives the same noise whatever the controller does (common random numbers).
     noise_seed: 0
+    # Joint encoders. White noise [rad] on every reported joint position (a 1e-4 rad electrical
+    # noise is typical of a 17-bit absolute encoder behind a gearbox), then quantised to
+    # encoder_counts per revolution (0 = not quantised; 4096 = a 12-bit output-side encoder, a
+    # step of 1.5 mrad, 0.9 mm at the hand). The servos inside the joints keep their own sensing.
+    encoder_noise: 0.0
+    encoder_counts: 0
+    # Torso IMU: white noise std and constant bias, torso frame. A MEMS IMU of a humanoid
+    # (e.g. a Microstrain 3DM-GX5) has ~0.002 rad/s and ~0.01 m/s^2 of noise at 250 Hz and biases
+    # of ~0.001 rad/s and ~0.02 m/s^2 after calibration.
+    gyro_noise: 0.0                  # rad/s
+    accel_noise: 0.0                 # m/s^2
+    gyro_bias: [0.0, 0.0, 0.0]       # rad/s
+    accel_bias: [0.0, 0.0, 0.0]      # m/s^2
+    # Transport delay [control periods] from a state's sensors to its command acting on the
+    # joints (the command answering state k acts during period k + N). A real loop through a
+    # fieldbus and a separate controller PC has 1-3 periods of 4 ms.
+    transport_delay: 0
+    # Arm actuators. arm_bandwidth_scale multiplies the velocity loops' bandwidth (kv by s, ki
+    # by s^2, same damping): 0.25 puts the 40 rad/s loops at 10 rad/s, the range of a
+    # series-elastic arm. arm_torque_scale is the fraction of the URDF effort limits the arm's
+    # motors give (0.5: a weaker drive, or one derated for heat).
+    arm_bandwidth_scale: 1.0
+    arm_torque_scale: 1.0
+    # Lower-body compliance: kp and kd of the holding servos of the ankles, hips and waist (the
+    # knees stay stiff: they carry the weight). THOR-RD's series-elastic legs let the torso sway by
+    # degrees where this stiff default leans by ~1 deg with the tool; 0.35 is the softest value
+    # documented (README: the 5 kg lift still stands, the torso pitches by several degrees).
+    lower_body_stiffness_scale: 1.0
+    lower_body_damping_scale: 1.0
+    # A push on the torso's centre of mass: force [N] along push_direction (world frame,
+    # normalised), from push_start for push_duration [s of sim time, step 0 = 0 s]. 0 N = none.
+    # A 100 N, 0.2 s shove (20 N s) is a firm nudge of a person's hand.
+    push_force: 0.0
+    push_direction: [1.0, 0.0, 0.0]
+    push_start: 0.0
+    push_duration: 0.0
+    # The payload picked up at this sim time [s] (it weighs nothing before: 1 mg); 0 = held from
+    # the start (settled with it). The controller then meets an inertia it was not tuned for.
+    payload_pickup_time: 0.0
+    # The feet: their soles span the support polygon, their contacts give the centre of pressure.
+    foot_links: [l_foot, r_foot]
     # Fallen: torso tilt above fall_tilt [rad] or torso origin below fall_height [m]
     # (standing: ~0.01 rad and 1.09 m).
     fall_tilt: 0.6
