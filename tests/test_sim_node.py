@@ -302,7 +302,7 @@ def test_negative_watchdog_timeout_is_refused_at_start():
         'fuzzypi_sim', 'sim_node', driver_args(mode='realtime', command_timeout=-1.0)
     ) as node:
         wait_until(lambda: not node.alive(), 30.0, 'sim_node to refuse')
-        assert node.proc.returncode != 0
+        assert node.proc.returncode == 2, node.output()  # a bad configuration, as every node
         assert 'command_timeout must be >= 0' in node.output()
 
 
@@ -345,3 +345,94 @@ def test_bad_parameters_stop_the_node_with_a_clear_error(override, cause):
         wait_until(lambda: not node.alive(), 30.0, 'sim_node to refuse')
         assert node.proc.returncode == 2, node.output()
         assert cause in node.output() and 'Traceback' not in node.output()
+
+
+def test_every_joint_of_the_model_is_published_by_name():
+    peer, _ = run_lockstep(lambda k: [0.0] * 7, stop_after=0.02)
+    with HumanoidWorld(WorldConfig()) as world:
+        model_joints = world.state().joint_names
+    js = peer.joint_states[-1]
+    assert len(model_joints) == 27 and len(set(js.name)) == len(js.name)
+    assert tuple(js.name) == tuple(model_joints)  # all 27 revolute joints, model order
+    assert len(js.position) == len(js.velocity) == len(js.effort) == 27
+
+
+def test_diagnostics_count_every_kind_of_bad_command():
+    bad = {2: [0.0] * 6, 3: [math.nan] + [0.0] * 6, 4: [0.0, 0.0, 0.0, -100.0, 0.0, 0.0, 0.0]}
+
+    def policy(step: int):
+        if step == 6:
+            peer.send([0.0] * 7)  # a second answer to step 6: unexpected
+        return None if step >= 10 else bad.get(step, [0.0] * 7)  # then hold the graph
+
+    expected = {
+        'commands_wrong_length': '1',
+        'commands_non_finite': '1',
+        'commands_clamped': '1',
+        'commands_unexpected': '1',
+    }
+    with Peer(policy) as peer, NodeProcess('fuzzypi_sim', 'sim_node', driver_args()) as node:
+        peer.spin_until(
+            lambda: all(peer.counters().get(k) == v for k, v in expected.items()),
+            30.0,
+            f'/diagnostics with {expected}',
+        )
+        counters = peer.counters()
+        assert node.alive()
+    assert counters['mode'] == 'lockstep' and counters['started'] == 'true'
+    assert int(counters['commands_ok']) == 7, counters  # steps 0, 1, 5, 6, 7, 8, 9
+
+
+def test_a_fall_keeps_the_node_up_and_reset_stands_the_robot_up_again():
+    with (
+        Peer(lambda k: [0.0] * 7) as peer,
+        NodeProcess(
+            'fuzzypi_sim',
+            'sim_node',
+            driver_args(
+                settle_time=0.0,
+                **{'hold_gains.knee_pitch': '[0.0, 0.0]', 'hold_gains.hip_pitch': '[0.0, 0.0]'},
+            ),
+        ) as node,
+    ):
+        fallen = lambda: any(s.message == 'fallen' for d in peer.diagnostics for s in d.status)  # noqa: E731
+        peer.spin_until(fallen, 60.0, 'the fall on /diagnostics')
+        assert node.alive(), node.output()  # no stop_after: the node stays up
+        before = len(peer.joint_states)
+        last = step_of(peer.joint_states[-1])
+        client = peer.node.create_client(Trigger, '/sim_node/reset')
+        assert client.wait_for_service(timeout_sec=10.0)
+        future = client.call_async(Trigger.Request())
+        peer.spin_until(future.done, 10.0, 'the reset answer')
+        assert future.result().success, future.result().message
+        # Lockstep resumes: new steps, answered one by one, stamps still increasing.
+        peer.spin_until(lambda: len(peer.joint_states) > before + 20, 30.0, 'steps after reset')
+        after = [step_of(m) for m in peer.joint_states[before:]]
+        assert after[0] > last and after == list(range(after[0], after[0] + len(after)))
+        assert 1.0 < peer.poses[-1].pose.position.z < 1.2  # standing again
+        assert node.alive()
+
+
+def test_the_imu_reads_in_the_torso_frame_when_the_torso_is_tilted():
+    """With an 8 kg tool the torso leans ~1.6 deg: the specific force in the torso frame has a
+    clear x component (-g sin(pitch)), where a world-frame reading would have none."""
+    peer, _ = run_lockstep(lambda k: [0.0] * 7, stop_after=0.2, payload_mass=8.0)
+    imu, pose = peer.imus[-1], peer.poses[-1]
+    assert step_of(imu) == step_of(pose)
+    o = pose.pose.orientation
+    assert (imu.orientation.x, imu.orientation.y, imu.orientation.z, imu.orientation.w) == (
+        o.x, o.y, o.z, o.w,
+    )  # fmt: skip
+    x, y, z, w = o.x, o.y, o.z, o.w
+    R = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    f = np.array([imu.linear_acceleration.x, imu.linear_acceleration.y, imu.linear_acceleration.z])
+    expected = R.T @ np.array([0.0, 0.0, 9.81])  # standing still: gravity's reaction, torso axes
+    assert expected[0] < -0.2  # the tilt is large enough to tell the frames apart
+    assert np.abs(f - expected).max() < 0.03, (f, expected)
+    assert abs(f[0]) > 0.2  # not the world frame
