@@ -6,7 +6,9 @@ discovered, including ones that appear later), ``topic_types`` (``/topic:pkg/msg
 entries subscribed at start if selected, before any publisher exists, so a graph started at
 once loses no first steps; reliable/volatile), ``exclude_topics``, ``compression`` (``none`` |
 ``zstd``), ``chunk_size`` [bytes], ``flush_period`` [s], ``discovery_period`` [s],
-``queue_depth`` and the standard ``use_sim_time``.
+``queue_depth`` and the standard ``use_sim_time``. ``scene`` (false): also write the topics
+Foxglove draws (``/tf``, ``/tf_static``, ``/robot_description``, markers), derived from the
+recorded state by :mod:`fuzzypi_viz.recording`, whose parameters it then declares.
 
 Timestamps: publish time = the publisher's source timestamp; log time = receive time, taken from
 the last ``/clock`` this recorder received when ``use_sim_time`` is true (nothing is stored before
@@ -71,6 +73,11 @@ class Recorder(Node):
         self.sim_time = self.get_parameter('use_sim_time').value
         if self.sim_time and self.topics_wanted and CLOCK_TOPIC not in self.topics_wanted:
             self.topics_wanted.append(CLOCK_TOPIC)
+        self.scene = None
+        if self.declare_parameter('scene', False).value:
+            from fuzzypi_viz.recording import SceneRecording  # only for a recorder that asks
+
+            self.scene = SceneRecording(self)
 
         self.writer = BagWriter(Path(output), options)
         self.sim_ns: int | None = None
@@ -178,6 +185,7 @@ class Recorder(Node):
     def _callback(self, topic: str, channel: int | None, msgtype: str, latched: bool = False):
         writer = self.writer
         sim_time = self.sim_time
+        scene = self.scene
         channels = [channel]
 
         def on_message(data: bytes, info: dict) -> None:
@@ -200,6 +208,8 @@ class Recorder(Node):
             else:
                 log_time = info['received_timestamp']
             writer.write(channels[0], log_time, info['source_timestamp'], data)
+            if scene is not None and topic in scene.inputs:
+                scene.feed(writer, topic, log_time, data)
 
         return on_message
 
