@@ -22,3 +22,11 @@
       - r_wrist_pitch
     # One control step of the whole graph [s]; the simulator advances this much per command.
     control_period: 0.004
+    # Joint acceleration limits [rad/s^2], arm_joints order, applied by the IK to every command
+    # it emits (a stop, a rejected input or a timeout ramps the arm to rest instead of a jolt);
+    # [] = none. A 10 kg humanoid arm would have about [5, 5, 5, 5, 10, 10, 10] (below a Franka
+    # Panda's 7.5-20 rad/s^2 datasheet limits). Measured: during the paper's reach the commands
+    # accelerate at most 3.6 rad/s^2 (elbow, 5 kg Fuzzy-PI), but the very first command steps
+    # from rest to the joint-limit-avoidance drift (0.22 rad/s on the shoulder roll: 54 rad/s^2),
+    # which those limits ramp over ~11 steps - a change of the paper's runs, so not yet on.
+    arm_acceleration_limits: []

@@ -184,9 +184,18 @@ class RobotParameters:
     ee_link: str = param(doc='end-effector frame: the tool flange of the controlled arm')
     arm_joints: tuple[str, ...] = param(doc='controlled arm joints, proximal to distal')
     control_period: float = param(doc='one control step of the whole graph [s]', above=0.0)
+    arm_acceleration_limits: tuple[float, ...] = param(
+        (), 'per arm joint [rad/s^2], arm_joints order; empty = none', above=0.0
+    )
 
     def __post_init__(self) -> None:
         if not self.arm_joints or any(not j for j in self.arm_joints):
             raise ValueError(f'arm_joints: expected joint names, got {list(self.arm_joints)}')
         if len(set(self.arm_joints)) != len(self.arm_joints):
             raise ValueError(f'arm_joints: names repeat: {list(self.arm_joints)}')
+        limits = self.arm_acceleration_limits
+        if limits and len(limits) != len(self.arm_joints):
+            raise ValueError(
+                f'arm_acceleration_limits: {len(limits)} values for {len(self.arm_joints)} '
+                f'arm_joints (one per joint, or none)'
+            )

@@ -20,6 +20,7 @@ from enum import Enum
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 from fuzzypi_common.parameters import RobotParameters, param, parse
 from fuzzypi_common.paths import resolve_path
@@ -202,7 +203,8 @@ def ik_step(values: Mapping[str, Any], urdf_text: str | None = None) -> IKStep:
     text = read_urdf(robot) if urdf_text is None else urdf_text
     kinematics = arm_kinematics(robot, text)
     solver = IKSolver(kinematics, IKConfig.from_mapping(values))
-    return IKStep(kinematics, solver, robot.world_frame, robot.control_period)
+    limits = np.array(robot.arm_acceleration_limits) if robot.arm_acceleration_limits else None
+    return IKStep(kinematics, solver, robot.world_frame, robot.control_period, limits)
 
 
 def controller_step(

@@ -15,8 +15,9 @@ the same methods, so all of them compute the same numbers, bit for bit. Values a
 
 Lockstep rules, as the nodes have always kept them: every input is answered; a stamp equal to the
 last one is recomputed (the sim may resend a step), an older one is refused; a refused input is
-counted under its reason and, on the IK side, answered with a zero command so a lockstep driver
-never waits forever.
+counted under its reason and, on the IK side, answered with a command towards rest so a lockstep
+driver never waits forever. Every joint command the IK emits keeps within the robot's joint
+acceleration limits (``arm_acceleration_limits`` of robot.yaml): a stop ramps, never jolts.
 """
 
 from __future__ import annotations
@@ -73,9 +74,24 @@ def arm_positions(names: Sequence[str], positions: Sequence[float], joints: Sequ
 class Answer(NamedTuple):
     """IKStep's answer to one command: what to publish, and why."""
 
-    qdot: list[float]  # rad/s, arm_joints order (zeros when refused)
+    qdot: list[float]  # rad/s, arm_joints order (towards zero when refused)
     result: IKResult | None  # None when refused
     reason: str | None  # why it was refused
+    limited: bool = False  # the acceleration limits shortened the change of velocity
+
+
+def limit_acceleration(
+    qdot: np.ndarray, last: np.ndarray, limits: np.ndarray | None, dt: float
+) -> tuple[np.ndarray, bool]:
+    """``qdot`` with its change from ``last`` scaled down (direction kept) so that no joint
+    accelerates beyond ``limits`` [rad/s^2] over ``dt``; ``qdot`` itself when inside them."""
+    if limits is None:
+        return qdot, False
+    change = qdot - last
+    ratio = float(np.max(np.abs(change) / (limits * dt)))
+    if ratio <= 1.0:
+        return qdot, False
+    return last + change / ratio, True
 
 
 @dataclass
@@ -86,7 +102,9 @@ class IKStep:
     solver: IKSolver
     world_frame: str
     dt: float  # [s] the control period (robot.yaml): the IK's step
+    acceleration_limits: np.ndarray | None = None  # [rad/s^2] per arm joint, None = none
     rejected: Counter[str] = field(default_factory=Counter)
+    last_command: np.ndarray | None = None  # the last joint velocities emitted [rad/s]
     _poses: OrderedDict[int, np.ndarray] = field(default_factory=OrderedDict)
     _states: OrderedDict[int, np.ndarray] = field(default_factory=OrderedDict)
     _awaiting_pose: set[int] = field(default_factory=set)  # states whose /ee/pose is not out yet
@@ -149,8 +167,26 @@ class IKStep:
             result = self.solver.solve(q, v, self.dt)
         except (RejectedInputError, IKInputError) as exc:
             self.rejected[str(exc)] += 1
-            return Answer([0.0] * len(self.kinematics.joint_names), None, str(exc))
-        return Answer([float(v) for v in result.qdot], result, None)
+            qdot, limited = self._emit(np.zeros(len(self.kinematics.joint_names)))
+            return Answer(qdot, None, str(exc), limited)
+        qdot, limited = self._emit(result.qdot)
+        return Answer(qdot, result, None, limited)
+
+    def halt_step(self) -> list[float]:
+        """One control period of ramping the arm to rest within the acceleration limits (a
+        command stream that stopped): the velocities to emit now; zeros once at rest."""
+        return self._emit(np.zeros(len(self.kinematics.joint_names)))[0]
+
+    @property
+    def at_rest(self) -> bool:
+        return self.last_command is None or not np.any(self.last_command)
+
+    def _emit(self, qdot: np.ndarray) -> tuple[list[float], bool]:
+        """Every command passes here: the acceleration limits, then it becomes the last one."""
+        last = self.last_command if self.last_command is not None else np.zeros(len(qdot))
+        out, limited = limit_acceleration(qdot, last, self.acceleration_limits, self.dt)
+        self.last_command = np.asarray(out, dtype=float)
+        return [float(v) for v in out], limited
 
     def _pose_of(self, stamp: int) -> np.ndarray | None:
         T_wt = self._poses.get(stamp)

@@ -11,8 +11,10 @@ rad/s, ``arm_joints`` order) for each command, with its ``ik.IKStatus`` on ``~/s
 
 Every input is answered; a refused one (out of order, unknown or missing joints, size mismatch,
 NaN, foreign frame) is counted, logged (throttled) and answered with a zero command, so a lockstep
-simulator never waits forever. With ``cmd_timeout`` > 0 a command stream that stops (wall time
-since the last arrival) gets one zero command, then the node is quiet.
+simulator never waits forever. Every command it emits keeps within the robot's joint acceleration
+limits (``arm_acceleration_limits``), so an answer to a refused input steps towards rest, never to
+it at once. With ``cmd_timeout`` > 0 a command stream that stops (wall time since the last
+arrival) is followed by one command per control period ramping the arm to rest, then quiet.
 Parameters: config/robot.yaml (the robot) and config/ik.yaml (this node); schemas in
 ``fuzzypi_control.config``; IK parameters and ``cmd_timeout`` may change at run time.
 """
@@ -72,6 +74,7 @@ class IKNode(Node):
         self.core = ik_step(self.values, urdf)
         self.cmd_timeout = own.cmd_timeout
         self._last_cmd_arrival: float | None = None
+        self._halting = False  # commands stopped: ramping to rest
         self._last_status = IKStatus.NO_WARNING
 
         self._pub_pose = self.create_publisher(PoseStamped, '/ee/pose', CONTRACT_QOS)
@@ -89,8 +92,10 @@ class IKNode(Node):
         self.create_subscription(PoseStamped, '/torso/pose', self._on_torso_pose, CONTRACT_QOS)
         self.create_subscription(TwistStamped, own.cmd_topic, self._on_command, CONTRACT_QOS)
         # Wall clock on purpose: the timeout is about arrivals, and sim time stops with them.
-        # 20 ms resolution: a 0.1 s timeout fires within 0.12 s.
-        self.create_timer(0.02, self._check_timeout, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        # Checked every control period: past the timeout the arm is ramped to rest, one command
+        # per period within the acceleration limits, then the node is quiet.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(robot.control_period, self._check_timeout, clock=steady)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(
             f'IK on {robot.base_link} -> {robot.ee_link} ({len(robot.arm_joints)} joints), '
@@ -132,12 +137,13 @@ class IKNode(Node):
 
     def _on_command(self, msg: TwistStamped) -> None:
         self._last_cmd_arrival = time.monotonic()
+        self._halting = False
         lin, ang = msg.twist.linear, msg.twist.angular
         answer = self.core.command(
             header_ns(msg), msg.header.frame_id, (lin.x, lin.y, lin.z), (ang.x, ang.y, ang.z)
         )
         if answer.result is None:
-            self._reject(str(answer.reason))
+            self._reject(str(answer.reason), answer.qdot)
             return
         result = answer.result
         self._pub_status.publish(Int8(data=int(result.status)))
@@ -155,23 +161,30 @@ class IKNode(Node):
         if T is not None:
             self._pub_pose.publish(ee_pose_message(stamp, T, self.core.world_frame))
 
-    def _reject(self, reason: str) -> None:
+    def _reject(self, reason: str, qdot: list[float] | None = None) -> None:
+        """Log a refused input and answer it with a step towards rest (``qdot``: the one the
+        core already gave for a refused command)."""
         self.get_logger().warning(
             f'rejected: {reason} ({sum(self.core.rejected.values())} rejected so far); '
-            f'commanding zero velocity',
+            f'commanding the arm towards rest',
             throttle_duration_sec=1.0,
         )
-        self._pub_cmd.publish(command_message([0.0] * len(self.core.kinematics.joint_names)))
+        self._pub_cmd.publish(command_message(self.core.halt_step() if qdot is None else qdot))
 
     def _check_timeout(self) -> None:
         if self.cmd_timeout <= 0 or self._last_cmd_arrival is None:
             return
-        if time.monotonic() - self._last_cmd_arrival > self.cmd_timeout:
-            self._last_cmd_arrival = None  # zero once, then quiet until the next command
+        if time.monotonic() - self._last_cmd_arrival <= self.cmd_timeout:
+            return
+        if not self._halting:
+            self._halting = True
             self.get_logger().warning(
-                f'no command for {self.cmd_timeout} s: commanding zero velocity'
+                f'no command for {self.cmd_timeout} s: ramping the arm to rest'
             )
-            self._pub_cmd.publish(command_message([0.0] * len(self.core.kinematics.joint_names)))
+        self._pub_cmd.publish(command_message(self.core.halt_step()))
+        if self.core.at_rest:
+            self._last_cmd_arrival = None  # at rest: quiet until the next command
+            self._halting = False
 
 
 def main(args: list[str] | None = None) -> int:
