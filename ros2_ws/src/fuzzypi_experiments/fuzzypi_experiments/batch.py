@@ -12,82 +12,100 @@ batch run of the same case give identical numbers; the parameters come from the 
 through ``params.node_parameters``. The run ends as the
 graph's does: the sim stops after ``duration`` and the controller answers that last state too.
 
+Two ways to say what runs:
+
+* the paper's experiment (config/experiment.yaml: its conditions x controllers), Table 2's
+  deviation per run to ``--out`` (results/batch.json)::
+
     batch_run [--only no_mass_pi] [--duration 10] [--out results/batch.json]
               [--momentum-input none]   # an ablation: the fuzzy s-dot input held at ZO
+
+* scenarios (:mod:`fuzzypi_experiments.scenario`), each with each controller of the experiment
+  file (or those named by ``--controller``), one row per run with every metric of
+  :mod:`fuzzypi_experiments.run_metrics` to ``--out`` (results/scenario_runs.json) and the same
+  rows as CSV beside it::
+
+    batch_run --scenario config/scenarios [more files or folders] [--controller pi ...]
+              [--out results/scenario_runs.json]
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
+import math
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
 from fuzzypi_common.stamps import period_ns as stamps_period_ns
 from fuzzypi_common.stamps import seconds
-from fuzzypi_control.config import controller_step, ik_step
+from fuzzypi_control.config import controller_step, fuzzy_pi_parameters, ik_step, read_documents
 from fuzzypi_control.control_step import ControlStep
 from fuzzypi_sim.commands import check_command
 from fuzzypi_sim.world import HumanoidWorld, WorldConfig
 
-from fuzzypi_experiments.metrics import mean_abs_deviation
-from fuzzypi_experiments.runs import RunSeries
 from fuzzypi_experiments.experiment import Case, experiment_cases
+from fuzzypi_experiments.metrics import mean_abs_deviation
 from fuzzypi_experiments.params import node_parameters, resolve_path
+from fuzzypi_experiments.run_metrics import COLUMNS, PlantSeries, arm_limits, run_metrics
+from fuzzypi_experiments.runs import RunSeries
+from fuzzypi_experiments.scenario import ArmStart, Scenario, load_scenario, scenario_files
 
 ROBOT = 'config/robot.yaml'
-ROW_FIELDS = (
-    't',
-    'desired',
-    'measured',
-    'command',
-    'kp',
-    'ki',
-    'saturated',
-    'stamp',
-    'momentum',
-    'pitch',
-)
 NODE_FILES = {
     'sim_node': (ROBOT, 'config/sim.yaml'),
     'ik_node': (ROBOT, 'config/ik.yaml'),
     'fuzzy_pi_node': (ROBOT, 'config/fuzzy_pi.yaml'),
 }
+RUN_COLUMNS = {
+    'scenario': 'scenario name',
+    'controller': 'controller name (the experiment file)',
+    'seed': 'noise seed',
+    'duration': 's of sim time run',
+    'steps': 'control steps (states) of the run',
+    'wall_s': 's of wall time, world building and settling included',
+    'rtf': 'sim s per wall s',
+}
 
 
-def run_case(
-    case: Case,
+@dataclass(frozen=True)
+class BatchRun:
+    """One run in process: the controller's series, the driver's series and the world's config."""
+
+    series: RunSeries
+    plant: PlantSeries
+    world: WorldConfig
+    wall: float  # [s]
+
+
+def simulate(
+    name: str,
+    sim: Mapping[str, Any],
+    ik: Mapping[str, Any],
+    ctl: Mapping[str, Any],
     duration: float,
     progress: Callable[[float], None] | None = None,
-    *,
-    controller_overrides: dict | None = None,
-) -> RunSeries:
-    """Run one case for ``duration`` sim seconds; one row per control step, as the bag has.
-
-    ``controller_overrides`` replace fuzzy_pi_node parameters (e.g. another ``rules_path``).
-    """
-    sim = node_parameters('sim_node', NODE_FILES['sim_node'], {'payload_mass': case.payload_mass})
-    ik = node_parameters('ik_node', NODE_FILES['ik_node'])
-    ctl = node_parameters(
-        'fuzzy_pi_node',
-        NODE_FILES['fuzzy_pi_node'],
-        {
-            'mode': case.controller,
-            **dict(case.controller_parameters),
-            **(controller_overrides or {}),
-        },
-    )
-
-    control = ControlStep(ik_step(ik), controller_step(ctl))
+    documents: Mapping[str, str] | None = None,
+) -> BatchRun:
+    """Run the closed loop for ``duration`` sim seconds on flat node parameters (``documents``:
+    fuzzy_pi_node's rules and trajectory texts, else read from its parameters)."""
+    start = time.monotonic()
+    control = ControlStep(ik_step(ik), controller_step(ctl, documents))
     period_ns = stamps_period_ns(sim['control_period'])
     stop_ns = stamps_period_ns(duration)
-
-    rows: dict[str, list] = {k: [] for k in ROW_FIELDS}
-    with HumanoidWorld(WorldConfig.from_parameters(sim)) as world:
+    config = WorldConfig.from_parameters(sim)
+    steps: list[tuple] = []
+    with HumanoidWorld(config) as world:
         limits = np.asarray(world.velocity_limits, dtype=float)
+        index = {n: i for i, n in enumerate(world.joint_names)}
+        arm = [index[j] for j in config.arm_joints]
         state = world.state()
         step = 0
         while True:
@@ -101,17 +119,7 @@ def run_case(
                 [float(v) for v in state.torso_orientation],
                 h,
             )
-            out = result.output
-            rows['t'].append(out.trajectory_time)
-            rows['stamp'].append(seconds(stamp_ns))
-            rows['desired'].append([a.desired for a in out.axes])
-            rows['measured'].append([a.measured for a in out.axes])
-            rows['command'].append([a.command for a in out.axes])
-            rows['kp'].append([a.kp for a in out.axes])
-            rows['ki'].append([a.ki for a in out.axes])
-            rows['saturated'].append([a.saturated for a in out.axes])
-            rows['momentum'].append(h)
-            rows['pitch'].append(state.torso_pitch)
+            steps.append((stamp_ns, state, h, result.output, result.answer.qdot))
             if stamp_ns >= stop_ns or state.fallen:
                 break
             check = check_command(result.answer.qdot, limits)
@@ -119,22 +127,180 @@ def run_case(
             step += 1
             if progress is not None and step % 250 == 0:
                 progress(seconds(step * period_ns))
-    stamps = np.array(rows['stamp'])
+    return BatchRun(_series(name, steps), _plant(steps, arm), config, time.monotonic() - start)
+
+
+def _series(name: str, steps: list[tuple]) -> RunSeries:
+    outs = [s[3] for s in steps]
+    stamps = np.array([seconds(s[0]) for s in steps])
+
+    def axes(field: str, kind: type = float) -> np.ndarray:
+        return np.array([[getattr(a, field) for a in o.axes] for o in outs], dtype=kind)
+
+    t = np.array([o.trajectory_time for o in outs], dtype=float)
     return RunSeries(
-        name=case.name,
-        t=np.array(rows['t'], dtype=float),
-        desired=np.array(rows['desired'], dtype=float),
-        measured=np.array(rows['measured'], dtype=float),
-        command=np.array(rows['command'], dtype=float),
-        kp=np.array(rows['kp'], dtype=float),
-        ki=np.array(rows['ki'], dtype=float),
-        saturated=np.array(rows['saturated'], dtype=bool),
+        name=name,
+        t=t,
+        desired=axes('desired'),
+        measured=axes('measured'),
+        command=axes('command'),
+        kp=axes('kp'),
+        ki=axes('ki'),
+        saturated=axes('saturated', bool),
         momentum_t=stamps,
-        momentum=np.array(rows['momentum'], dtype=float),
+        momentum=np.array([s[2] for s in steps], dtype=float),
         pitch_t=stamps,
-        pitch=np.array(rows['pitch'], dtype=float),
-        t0=float(stamps[0] - rows['t'][0]),
+        pitch=np.array([s[1].torso_pitch for s in steps], dtype=float),
+        t0=float(stamps[0] - t[0]),
     )
+
+
+def _plant(steps: list[tuple], arm: list[int]) -> PlantSeries:
+    states = [s[1] for s in steps]
+    return PlantSeries(
+        stamps=np.array([seconds(s[0]) for s in steps]),
+        positions=np.array([s.positions[arm] for s in states]),
+        efforts=np.array([s.efforts[arm] for s in states]),
+        commands=np.array([s[4] for s in steps], dtype=float),
+        torso_position=np.array([s.torso_position for s in states]),
+        torso_orientation=np.array([s.torso_orientation for s in states]),
+        cop=np.array([s.cop for s in states]),
+        support=tuple(s.support_polygon for s in states),
+    )
+
+
+def case_parameters(case: Case, controller_overrides: Mapping | None = None):
+    """(sim_node, ik_node, fuzzy_pi_node) parameters of one case of the experiment."""
+    sim = node_parameters('sim_node', NODE_FILES['sim_node'], {'payload_mass': case.payload_mass})
+    ik = node_parameters('ik_node', NODE_FILES['ik_node'])
+    ctl = node_parameters(
+        'fuzzy_pi_node',
+        NODE_FILES['fuzzy_pi_node'],
+        {
+            'mode': case.controller,
+            **dict(case.controller_parameters),
+            **(controller_overrides or {}),
+        },
+    )
+    return sim, ik, ctl
+
+
+def simulate_case(
+    case: Case,
+    duration: float,
+    progress: Callable[[float], None] | None = None,
+    *,
+    controller_overrides: dict | None = None,
+) -> BatchRun:
+    """One case of the experiment (its condition's payload, its controller)."""
+    return simulate(case.name, *case_parameters(case, controller_overrides), duration, progress)
+
+
+def run_case(
+    case: Case,
+    duration: float,
+    progress: Callable[[float], None] | None = None,
+    *,
+    controller_overrides: dict | None = None,
+) -> RunSeries:
+    """Run one case for ``duration`` sim seconds; one row per control step, as the bag has.
+
+    ``controller_overrides`` replace fuzzy_pi_node parameters (e.g. another ``rules_path``).
+    """
+    return simulate_case(case, duration, progress, controller_overrides=controller_overrides).series
+
+
+def simulate_scenario(
+    scenario: Scenario,
+    controller: str,
+    controller_parameters: Mapping[str, Any],
+    progress: Callable[[float], None] | None = None,
+) -> BatchRun:
+    """One scenario with one controller (fuzzy_pi_node parameters, as experiment.yaml's)."""
+    sim = node_parameters('sim_node', NODE_FILES['sim_node'], scenario.sim)
+    ik = node_parameters('ik_node', NODE_FILES['ik_node'])
+    ctl = node_parameters(
+        'fuzzy_pi_node', NODE_FILES['fuzzy_pi_node'], {'mode': controller, **controller_parameters}
+    )
+    documents = read_documents(fuzzy_pi_parameters(ctl))
+    documents['trajectory_path'] = scenario.trajectory_document
+    name = f'{scenario.name}_{controller}'
+    return simulate(name, sim, ik, ctl, scenario.duration, progress, documents)
+
+
+def metrics_row(run: BatchRun, window: tuple[float, float]) -> dict[str, object]:
+    """Every metric of one batch run (:func:`fuzzypi_experiments.run_metrics.run_metrics`)."""
+    urdf = resolve_path(run.world.urdf_path, 'fuzzypi_sim').read_text()
+    return run_metrics(
+        run.series,
+        run.plant,
+        arm_limits(urdf, run.world.arm_joints),
+        window,
+        run.world.control_period,
+        run.world.fall_tilt,
+        run.world.fall_height,
+    )
+
+
+def run_scenarios(
+    files: list[Path],
+    controllers: Mapping[str, Mapping[str, Any]],
+    out: Path,
+    log: Callable[[str], None] = print,
+) -> list[dict]:
+    """Every scenario of ``files`` with every controller: the rows, also written to ``out``
+    (JSON: the columns' units and the rows) and ``out`` with the suffix .csv."""
+    start = ArmStart.from_config()
+    scenarios = [load_scenario(f, start) for f in files]
+    total = len(scenarios) * len(controllers)
+    rows: list[dict] = []
+    for scenario in scenarios:
+        for name, params in controllers.items():
+            label = f'[{len(rows) + 1}/{total}] {scenario.name} {name}'
+
+            def show(t: float, label: str = label, end: float = scenario.duration) -> None:
+                print(f'\r{label}: sim time {t:5.2f} / {end} s', end='', flush=True)
+
+            run = simulate_scenario(scenario, name, params, show)
+            row = {
+                'scenario': scenario.name,
+                'controller': name,
+                'seed': scenario.seed,
+                'duration': float(run.series.t[-1] + run.series.t0),
+                'steps': len(run.series.t),
+                'wall_s': round(run.wall, 3),
+                'rtf': round(float(run.series.t[-1] + run.series.t0) / run.wall, 3),
+                **metrics_row(run, scenario.metric_window),
+            }
+            rows.append(row)
+            fell = f'FELL at {row["fall_t"]:.2f} s' if row['fell'] else 'standing'
+            log(
+                f'\r{label}: {row["duration"]:.1f} s in {run.wall:.1f} s ({row["rtf"]:.2f}x), '
+                f'err x/z {row["err_x_mean"]:.4f}/{row["err_z_mean"]:.4f} m, jerk '
+                f'{row["rms_joint_jerk"]:.3g} rad/s^3, pitch {row["peak_pitch_deg"]:.2f} deg, '
+                f'{fell}'
+            )
+    write_rows(rows, out)
+    return rows
+
+
+def write_rows(rows: list[dict], out: Path) -> None:
+    """``out`` (JSON: ``columns`` with units, ``rows``) and its .csv sibling (one row per run)."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    columns = {**RUN_COLUMNS, **COLUMNS}
+    clean = [{k: _json_value(row.get(k)) for k in columns} for row in rows]
+    out.write_text(json.dumps({'columns': columns, 'rows': clean}, indent=1) + '\n')
+    with out.with_suffix('.csv').open('w', newline='') as f:
+        writer = csv.DictWriter(f, fieldnames=list(columns))
+        writer.writeheader()
+        for row in clean:
+            writer.writerow({k: '' if v is None else v for k, v in row.items()})
+
+
+def _json_value(value: object) -> object:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -142,20 +308,34 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--only', action='append', default=[], help='<condition>_<controller>')
     parser.add_argument('--duration', type=float, help='sim seconds (default: experiment.yaml)')
     parser.add_argument('--experiment', default='config/experiment.yaml')
-    parser.add_argument('--out', default='results/batch.json', help='deviation table (JSON)')
+    parser.add_argument('--out', help='results/batch.json (scenarios: results/scenario_runs.json)')
     parser.add_argument(
         '--momentum-input',
         help='override the fuzzy s-dot signal of config/fuzzy_rules.yaml (e.g. none: held at ZO)',
     )
+    parser.add_argument(
+        '--scenario',
+        nargs='+',
+        metavar='FILE|DIR',
+        help='run these scenario files (a folder: its *.yaml) with each controller',
+    )
+    parser.add_argument(
+        '--controller',
+        action='append',
+        default=[],
+        help='with --scenario: only this controller of the experiment file (repeatable)',
+    )
     args = parser.parse_args(argv)
+    if args.scenario:
+        return _main_scenarios(parser, args)
     overrides: dict = {}
+    out = resolve_path(args.out or 'results/batch.json')
     if args.momentum_input:
         ctl = node_parameters('fuzzy_pi_node', NODE_FILES['fuzzy_pi_node'])
         rules = yaml.safe_load(resolve_path(ctl['rules_path']).read_text())
         rules['inputs']['s_dot']['signal'] = args.momentum_input
-        out_dir = resolve_path(args.out).parent
-        out_dir.mkdir(parents=True, exist_ok=True)
-        rules_file = out_dir / f'fuzzy_rules_momentum_{args.momentum_input}.yaml'
+        out.parent.mkdir(parents=True, exist_ok=True)
+        rules_file = out.parent / f'fuzzy_rules_momentum_{args.momentum_input}.yaml'
         rules_file.write_text(yaml.safe_dump(rules, sort_keys=False))
         overrides['rules_path'] = str(rules_file)
     cases, experiment = experiment_cases(args.experiment)
@@ -167,23 +347,44 @@ def main(argv: list[str] | None = None) -> int:
     duration = float(args.duration or experiment['duration'])
     table: dict = {}
     for case in cases:
-        start = time.monotonic()
 
         def show(t: float, name: str = case.name) -> None:
             print(f'\r[{name}] sim time {t:5.2f} / {duration} s', end='', flush=True)
 
-        series = run_case(case, duration, show, controller_overrides=overrides)
-        wall = time.monotonic() - start
-        dev = mean_abs_deviation(series, float(experiment['metric_start']))
+        run = simulate_case(case, duration, show, controller_overrides=overrides)
+        dev = mean_abs_deviation(run.series, float(experiment['metric_start']))
         table.setdefault(case.condition, {})[case.controller] = dev
         print(
-            f'\r[{case.name}] {duration} s in {wall:.1f} s ({duration / wall:.1f}x real time): '
-            + '  '.join(f'{a}={v:.5f} m' for a, v in dev.items())
+            f'\r[{case.name}] {duration} s in {run.wall:.1f} s ({duration / run.wall:.1f}x real '
+            'time): ' + '  '.join(f'{a}={v:.5f} m' for a, v in dev.items())
         )
-    out = resolve_path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(table, indent=2, sort_keys=True) + '\n')
     print(f'batch_run: wrote {out}')
+    return 0
+
+
+def _main_scenarios(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+    from fuzzypi_experiments.scenario import ScenarioError
+
+    _, experiment = experiment_cases(args.experiment)
+    controllers = dict(experiment['controllers'])
+    if args.controller:
+        unknown = set(args.controller) - set(controllers)
+        if unknown:
+            parser.error(f'unknown controller(s) {sorted(unknown)}; known: {sorted(controllers)}')
+        controllers = {c: controllers[c] for c in args.controller}
+    if args.duration or args.only or args.momentum_input:
+        parser.error('--duration, --only and --momentum-input do not apply to --scenario')
+    out = resolve_path(args.out or 'results/scenario_runs.json')
+    try:
+        files = scenario_files(args.scenario)
+        rows = run_scenarios(files, controllers, out)
+    except ScenarioError as exc:
+        print(f'batch_run: {exc}', file=sys.stderr)
+        return 2
+    falls = sum(1 for r in rows if r['fell'])
+    print(f'batch_run: {len(rows)} runs, {falls} fell; wrote {out} and {out.with_suffix(".csv")}')
     return 0
 
 
