@@ -15,16 +15,17 @@ INITIAL = [0.2, -0.1, 0.0, -1.5, 0.0, 0.0, -0.3]  # config/sim.yaml's initial_ar
 UPRIGHT = ((0.0, 0.0, 1.09), (0.0, 0.0, 0.0, 1.0))
 
 
-def core(limits=LIMITS):
+def core(limits=LIMITS, standing=True):
+    """ik_node's core with these limits; ``standing``: it has seen step 0 of the start pose."""
     values = node_parameters(
         'ik_node',
         [CONFIG / 'robot.yaml', CONFIG / 'ik.yaml'],
         {'arm_acceleration_limits': limits},
     )
     step = ik_step(values)
-    names = step.kinematics.joint_names
-    step.joint_state(0, names, INITIAL)
-    step.torso_pose(0, 'world', *UPRIGHT)
+    if standing:
+        step.joint_state(0, step.kinematics.joint_names, INITIAL)
+        step.torso_pose(0, 'world', *UPRIGHT)
     return step
 
 
@@ -77,3 +78,57 @@ def test_without_limits_a_refused_command_is_a_zero_at_once():
     step.command(1, 'world', (0.1, 0.0, 0.0), (0.0, 0.0, 0.0))
     assert step.command(2, 'torso', (0.1, 0.0, 0.0), (0.0, 0.0, 0.0)).qdot == [0.0] * 7
     assert step.halt_step() == [0.0] * 7 and step.at_rest
+
+
+@pytest.mark.slow
+def test_disable_holds_the_hand_and_enable_resumes_without_a_jump():
+    """The 5 kg reach on the PyBullet humanoid through the one control step, the acceleration
+    limits on: disabled at 2 s for 1 s, then enabled. No joint command changes by more than one
+    step's acceleration limit allows, the hand holds still while disabled (integrals frozen,
+    trajectory paused), and the trajectory resumes where it stopped."""
+    from fuzzypi_common.stamps import seconds
+    from fuzzypi_control.config import controller_step
+    from fuzzypi_control.control_step import ControlStep
+    from fuzzypi_sim.commands import check_command
+    from fuzzypi_sim.world import HumanoidWorld, WorldConfig
+
+    files = {
+        node: [CONFIG / 'robot.yaml', CONFIG / own]
+        for node, own in (('sim_node', 'sim.yaml'), ('fuzzy_pi_node', 'fuzzy_pi.yaml'))
+    }
+    control = ControlStep(
+        core(standing=False),
+        controller_step(node_parameters('fuzzy_pi_node', files['fuzzy_pi_node'])),
+    )
+    sim = node_parameters('sim_node', files['sim_node'], {'payload_mass': 5.0})
+    rows = []
+    with HumanoidWorld(WorldConfig.from_parameters(sim)) as world:
+        limits = np.asarray(world.velocity_limits, dtype=float)
+        state = world.state()
+        for k in range(1000):
+            control.control.controller.enabled = not 500 <= k < 750
+            result = control.step(
+                k * 4_000_000, state.joint_names, list(state.positions),
+                list(state.torso_position), list(state.torso_orientation),
+                list(state.angular_momentum),
+            )  # fmt: skip
+            out = result.output
+            rows.append((seconds(k * 4_000_000), out.enabled, out.trajectory_time,
+                         [a.error_integral for a in out.axes], [a.measured for a in out.axes],
+                         result.answer.qdot))  # fmt: skip
+            state = world.step(check_command(result.answer.qdot, limits).velocities)
+    enabled = np.array([r[1] for r in rows])
+    tau = np.array([r[2] for r in rows])
+    integral = np.array([r[3] for r in rows])
+    hand = np.array([r[4] for r in rows])
+    qdot = np.array([r[5] for r in rows])
+    assert not enabled[501:750].any() and enabled[:500].all() and enabled[750:].all()
+    steps = np.abs(np.diff(np.vstack([np.zeros(7), qdot]), axis=0)) / DT
+    assert np.all(steps <= np.array(LIMITS) * (1 + 1e-9)), steps.max(axis=0)
+    assert np.all(integral[501:750] == integral[500])  # frozen: no wind-up
+    assert np.all(tau[501:750] == pytest.approx(tau[500], abs=1e-9))  # trajectory paused
+    drift = np.linalg.norm(hand[600:750] - hand[500], axis=1).max()
+    assert drift < 0.005, drift  # the hand holds (the torso still sways a little)
+    assert tau[751] > tau[750] > tau[500] - 1e-9 and tau[-1] == pytest.approx(
+        tau[500] + 1.0, abs=0.01
+    )

@@ -233,3 +233,47 @@ def test_parameter_changes_are_validated_and_what_runs_is_latched(ros):
         rules = (CONFIG / 'fuzzy_rules.yaml').read_text()
         assert effective['documents']['rules_path'] == rules
         assert proc.alive()
+
+
+def test_enable_service_holds_the_hand_and_resumes_the_trajectory(ros):
+    from fuzzypi_msgs.msg import FuzzyPIState
+    from std_srvs.srv import SetBool
+
+    driver = Driver(ros)
+    with NodeProcess(
+        'fuzzypi_control', 'fuzzy_pi_node', [*ARGS, str(CONFIG / 'fuzzy_pi.yaml')]
+    ) as proc:
+        wait_until(lambda: driver.connected() or not proc.alive(), 20.0, 'the node on DDS')
+        client = driver.node.create_client(SetBool, '/fuzzy_pi_node/enable')
+        assert client.wait_for_service(timeout_sec=10.0)
+
+        def enable(flag: bool) -> str:
+            future = client.call_async(SetBool.Request(data=flag))
+            wait_until(lambda: driver.spin() or future.done(), 10.0, 'the enable answer')
+            assert future.result().success
+            return future.result().message
+
+        pos = np.array(START)
+        for k in range(200):  # 0.8 s of the reach with the hand standing still: the error grows
+            driver.send(k, pos, (0.0, 0.0, 0.0))
+            driver.wait_answers(k + 1)
+        assert enable(False) == 'disabled: holding'
+        held = pos + np.array([0.002, 0.0, -0.001])  # the hand was pushed a little
+        for k in range(200, 260):
+            driver.send(k, held, (0.0, 0.0, 0.0))
+            driver.wait_answers(k + 1)
+        assert enable(True) == 'enabled: following the trajectory'
+        for k in range(260, 280):
+            driver.send(k, held, (0.0, 0.0, 0.0))
+            driver.wait_answers(k + 1)
+        assert proc.alive()
+    states = driver.states
+    holding = [s for s in states if s.status == FuzzyPIState.STATUS_HOLDING]
+    assert len(holding) == 60 and [stamp_k(s) for s in holding] == list(range(200, 260))
+    tau = [s.trajectory_time for s in states]
+    assert tau[259] == pytest.approx(tau[199], abs=1e-9)  # the trajectory paused
+    assert tau[279] == pytest.approx(tau[199] + 20 * DT, abs=1e-9)  # and resumed from there
+    for s in holding:  # holding the position it had when disabled, integrals frozen
+        assert [a.desired for a in s.axes] == pytest.approx(list(pos), abs=1e-12)
+        assert [a.error_integral for a in s.axes] == [a.error_integral for a in states[199].axes]
+    assert all(s.status == FuzzyPIState.STATUS_ACTIVE for s in states[:200] + states[260:])

@@ -12,17 +12,18 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>fuzzypi_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>yourdfpy</exec_depend>
+  <exec_depend>pinocchio</exec_depend>  <!-- estimator_node -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-pybullet</test_depend>
   <test_depend>modern_robotics</test_depend>
-  <test_depend>pinocchio</test_depend>
   <test_depend>fuzzypi_sim</test_depend>
 
   <export>

@@ -20,6 +20,9 @@ API
   leaves the state untouched, counts in ``ctrl.rejected`` and returns a zero-velocity command.
 * ``out.velocity`` (numpy (3,), m/s, world frame) is the Cartesian velocity command;
   ``out.axes`` holds, per axis x/y/z, what ``fuzzypi_msgs/FuzzyPIAxis`` carries.
+* ``ctrl.enabled = False`` holds the end-effector where it is when the next step comes
+  (``u = Kp (hold - x)``, fixed gains, integrals frozen, the trajectory's clock stopped);
+  ``True`` again resumes the trajectory where it left off. ``out.enabled`` says which.
 
 One step (per axis i; X and Z take Kp, Ki from the fuzzy engine in ``fuzzy_pi`` mode, Y keeps
 its fixed gains as in the paper):
@@ -144,6 +147,7 @@ class ControlOutput:
     rejected: int
     mode: Mode
     set_names: tuple[str, ...] = SET_NAMES
+    enabled: bool = True  # False: holding the end-effector (the controller is disabled)
 
     @property
     def accepted(self) -> bool:
@@ -166,6 +170,7 @@ class _Memory:
     integral: Vec3
     momentum: float
     s_dot: float  # the (filtered) fuzzy input s_dot of this step
+    hold: Vec3 | None = None  # disabled: the end-effector position held
 
 
 @dataclass
@@ -174,6 +179,7 @@ class EndEffectorController:
 
     config: ControllerConfig
     rejected: int = 0
+    enabled: bool = True  # False: hold the end-effector where it is (see ``_hold``)
     _last: _Memory | None = field(default=None, repr=False)
     _prev: _Memory | None = field(default=None, repr=False)
     _last_output: ControlOutput | None = field(default=None, repr=False)
@@ -223,11 +229,14 @@ class EndEffectorController:
             self.rejected,  # type: ignore[arg-type]
             self.config.mode,
             self.config.scheduler.x.set_names,
+            self.enabled,
         )
 
     def _step(
         self, base: _Memory | None, stamp: float, x: Vec3, h: Vec3, status: Status
     ) -> tuple[ControlOutput, _Memory]:
+        if not self.enabled and base is not None:
+            return self._hold(base, stamp, x, h, status)
         cfg = self.config
         t0 = stamp if base is None else base.t0
         start = x if base is None else base.start
@@ -293,6 +302,38 @@ class EndEffectorController:
             cfg.scheduler.x.set_names,
         )
         mem = _Memory(stamp, t0, start, x, tuple(e), tuple(integral), h_y, s_dot)  # type: ignore[arg-type]
+        return out, mem
+
+    def _hold(
+        self, base: _Memory, stamp: float, x: Vec3, h: Vec3, status: Status
+    ) -> tuple[ControlOutput, _Memory]:
+        """Disabled: hold the end-effector at the position it had when disabled, ``u = Kp
+        (hold - x)`` with the fixed gains; the integrals are frozen (no wind-up) and the
+        trajectory's clock stands still, so enabling again resumes where it left off."""
+        cfg = self.config
+        dt = stamp - base.stamp
+        hold = base.hold if base.hold is not None else base.position
+        t0 = base.t0 + dt
+        e = [p - m for p, m in zip(hold, x, strict=True)]
+        de = [a - b for a, b in zip(e, base.error, strict=True)]
+        h_y = h[MOMENTUM_AXIS]
+        s_dot = momentum_input(cfg, base, h_y, dt)
+        raw = [cfg.kp[i] * e[i] for i in range(3)]
+        cmd = _limit(raw, cfg.speed_limit)
+        axes: Axes = tuple(  # type: ignore[assignment]  # three, by construction
+            AxisState(
+                AXES[i], hold[i], x[i], e[i], base.integral[i], de[i], s_dot,
+                _ZERO5, _ZERO5, _ZERO25, False, cfg.kp[i], cfg.ki[i], 0.0, cmd[i],
+                abs(cmd[i]) < abs(raw[i]),
+            )
+            for i in range(3)
+        )  # fmt: skip
+        out = ControlOutput(
+            stamp, status, np.array(cmd), axes, stamp - t0, self.rejected, cfg.mode,
+            cfg.scheduler.x.set_names, enabled=False,
+        )  # fmt: skip
+        error: Vec3 = (e[0], e[1], e[2])
+        mem = _Memory(stamp, t0, base.start, x, error, base.integral, h_y, s_dot, hold)
         return out, mem
 
     def _anti_windup(

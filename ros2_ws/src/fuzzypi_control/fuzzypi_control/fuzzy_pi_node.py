@@ -6,7 +6,9 @@ Around ``control_step.ControllerStep`` (the logic, shared with the batch runner 
 control step) and publishes, once per paired step and with its stamp, ``/fuzzy_pi/cmd_vel``
 (TwistStamped, world frame, linear = the command, angular = 0), ``/ee/target`` (PointStamped) and
 ``/fuzzy_pi/state`` (fuzzypi_msgs/FuzzyPIState), and what it runs with on
-``~/effective_parameters`` (latched).
+``~/effective_parameters`` (latched). Service ``~/enable`` (std_srvs/SetBool): false holds the
+end-effector where it is (integrals frozen, trajectory paused, ``FuzzyPIState.status`` HOLDING),
+true resumes where it left off; the IK's acceleration limits smooth both switches.
 
 Every pair is answered; a pair with the last step's stamp is recomputed and answered again; inputs
 older than the last answered step are refused and counted; a pair with a NaN/inf is refused,
@@ -24,6 +26,7 @@ from fuzzypi_common.stamps import header_ns, set_stamp
 from fuzzypi_msgs.msg import FuzzyPIAxis, FuzzyPIState
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped, Vector3Stamped
 from rclpy.node import Node
+from std_srvs.srv import SetBool
 
 from fuzzypi_control.config import (
     FuzzyPIParameters,
@@ -70,6 +73,7 @@ def state_message(out: ControlOutput, stamp: int, frame_id: str, rejected: int) 
     msg.set_names = list(out.set_names)
     msg.trajectory_time = float(out.trajectory_time)
     msg.rejected_inputs = rejected
+    msg.status = FuzzyPIState.STATUS_ACTIVE if out.enabled else FuzzyPIState.STATUS_HOLDING
     axes = []
     for a in out.axes:
         m = FuzzyPIAxis()
@@ -105,6 +109,7 @@ class FuzzyPINode(Node):
             Vector3Stamped, '/torso/angular_momentum', self._on_momentum, CONTRACT_QOS
         )
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.create_service(SetBool, '~/enable', self._on_enable)
         self.get_logger().info(self.core.controller.config.summary())
 
     @property
@@ -121,6 +126,19 @@ class FuzzyPINode(Node):
             self.values = values
             self._effective.publish(self.values, self._documents)
         return result
+
+    def _on_enable(self, request: SetBool.Request, response: SetBool.Response):
+        """false: hold the end-effector where it is (integrals frozen, the trajectory paused);
+        true: resume the trajectory where it left off."""
+        controller = self.core.controller
+        changed = controller.enabled != request.data
+        controller.enabled = request.data
+        response.success = True
+        state = 'enabled: following the trajectory' if request.data else 'disabled: holding'
+        response.message = state if changed else f'already {state}'
+        if changed:
+            self.get_logger().info(f'controller {state}')
+        return response
 
     def _on_pose(self, msg: PoseStamped) -> None:
         p = msg.pose.position
