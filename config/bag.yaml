@@ -20,10 +20,15 @@ bag_record:
       - /fuzzy_pi/cmd_vel:geometry_msgs/msg/TwistStamped
       - /fuzzy_pi/state:fuzzypi_msgs/msg/FuzzyPIState
       - /arm_controller/commands:std_msgs/msg/Float64MultiArray
+      # The simulator's ground truth of the torso, beside estimator_node's /torso/* in a run
+      # on the estimated torso state (sim_node torso_state: estimator).
+      - /truth/torso/pose:geometry_msgs/msg/PoseStamped
+      - /truth/torso/angular_momentum:geometry_msgs/msg/Vector3Stamped
       # Latched once per node at start (and after a parameter change): what it runs with, the
       # files it read included; replay_check recomputes a run from these.
       - /ik_node/effective_parameters:std_msgs/msg/String:transient_local
       - /fuzzy_pi_node/effective_parameters:std_msgs/msg/String:transient_local
+      - /estimator_node/effective_parameters:std_msgs/msg/String:transient_local
     exclude_topics: ['/rosout', '/parameter_events']
     # 'none' or 'zstd' (storage-level chunk compression: readable by Foxglove and rosbag2).
     compression: none

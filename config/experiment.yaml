@@ -19,6 +19,20 @@ controllers:
   fuzzy_pi: {mode: fuzzy_pi}
   fuzzy_pi_error_only: {mode: fuzzy_pi, momentum_input: none}
 
+# Beyond the paper: the runs of these controllers again, both conditions, on the estimated torso
+# state, as on a real robot: sim_node publishes only what a real humanoid driver does
+# (torso_state: estimator; /joint_states, /imu/torso, /clock) and estimator_node
+# (config/estimator.yaml) makes /torso/pose and /torso/angular_momentum from them. Recorded to
+# bags/<condition>_<controller>_estimated/ with the sim's ground truth beside the estimate; the
+# report gives Table 2 on the estimate beside Table 2 on the truth. [] (or run_experiment.sh
+# --no-estimator) runs none.
+estimator:
+  controllers: [pi, fuzzy_pi]
+  record_topics:                          # recorded in these runs besides record_topics
+    - /truth/torso/pose
+    - /truth/torso/angular_momentum
+    - /estimator_node/effective_parameters  # latched: what the estimator ran with
+
 # Table 2 of the paper [m], shown beside ours in results/.
 paper_table2:
   no_mass: {pi: {x: 0.04701, y: 0.01897, z: 0.12726}, fuzzy_pi: {x: 0.03549, y: 0.01567, z: 0.11043}}

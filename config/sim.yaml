@@ -14,6 +14,13 @@
     # many subscribers (1: the controller side; run_experiment.sh asks 2 so that its recorder
     # sees step 0 too).
     lockstep_min_subscribers: 1
+    # Who provides /torso/pose and /torso/angular_momentum. truth: this driver, its ground
+    # truth (the paper's exact reproduction; make demo's first six runs). estimator: nobody
+    # here; the driver publishes only what a real humanoid driver does (/joint_states,
+    # /imu/torso, /clock) and estimator_node (config/estimator.yaml) estimates them; step 0
+    # then waits for the estimator on /imu/torso and for the consumers of its momentum.
+    # The ground truth is on /truth/torso/pose and /truth/torso/angular_momentum in both.
+    torso_state: truth
     # Realtime watchdog: arm velocities go to zero when no valid command arrived for this long
     # (measured on arrival, wall clock). 0 disables it; negative is refused at start.
     # 0.1 s = 25 control periods: rides over a few late commands, stops a dead controller fast.

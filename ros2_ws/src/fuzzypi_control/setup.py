@@ -22,6 +22,7 @@ setup(
                     'fuzzy_pi.yaml',
                     'fuzzy_rules.yaml',
                     'trajectory.yaml',
+                    'estimator.yaml',
                 )
             ],
         ),
@@ -39,6 +40,7 @@ setup(
         'console_scripts': [
             'ik_node = fuzzypi_control.ik_node:main',
             'fuzzy_pi_node = fuzzypi_control.fuzzy_pi_node:main',
+            'estimator_node = fuzzypi_control.estimator_node:main',
         ],
     },
 )

@@ -15,22 +15,34 @@ import json
 import sys
 from pathlib import Path
 
-from fuzzypi_experiments.experiment import experiment_cases
+from fuzzypi_experiments.estimation import load_comparison
+from fuzzypi_experiments.experiment import estimated_cases, experiment_cases
 from fuzzypi_experiments.figures import write_figures
-from fuzzypi_experiments.metrics import table2
+from fuzzypi_experiments.metrics import estimate_table, table2
 from fuzzypi_experiments.params import resolve_path
 from fuzzypi_experiments.report import write_report
 from fuzzypi_experiments.runs import AnalysisError, load_runs
 
 
-def analyse(bags: Path, out: Path, experiment_file: Path) -> dict:
-    """Read the experiment's bags; write table2.json, the figures and report.md into ``out``."""
+def analyse(bags: Path, out: Path, experiment_file: Path, estimator: bool = True) -> dict:
+    """Read the experiment's bags; write table2.json, the figures and report.md into ``out``.
+
+    The runs on the estimated torso state (``<run>_estimated``) are read where their bags are
+    there (none with ``estimator`` False) into table2.json's ``estimate``."""
     cases, experiment = experiment_cases(str(experiment_file))
     conditions = list(experiment['conditions'])
     controllers = list(experiment['controllers'])
     metric_start = float(experiment['metric_start'])
     runs = load_runs(bags, [case.name for case in cases])
     table = table2(runs, conditions, controllers, metric_start, experiment.get('paper_table2', {}))
+    found = [c for c in estimated_cases(cases, experiment) if (bags / c.name).is_dir()]
+    estimated = load_runs(bags, [c.name for c in found]) if estimator else {}
+    table['estimate'] = estimate_table(
+        table['ours'],
+        {(c.condition, c.controller): estimated[c.name] for c in found if c.name in estimated},
+        {name: load_comparison(bags / name).accuracy() for name in estimated},
+        metric_start,
+    )
     out.mkdir(parents=True, exist_ok=True)
     (out / 'table2.json').write_text(json.dumps(table, indent=2, sort_keys=True) + '\n')
     figures = write_figures(runs, conditions, controllers, out, metric_start)
@@ -43,10 +55,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--bags', default='bags', help='folder holding <condition>_<controller>/')
     parser.add_argument('--out', default='results', help='where table2.json, report.md, PNGs go')
     parser.add_argument('--experiment', default='config/experiment.yaml')
+    parser.add_argument(
+        '--no-estimator',
+        dest='estimator',
+        action='store_false',
+        help='leave out the runs on the estimated torso state (<run>_estimated bags)',
+    )
     args = parser.parse_args(argv)
     try:
         table = analyse(
-            resolve_path(args.bags), resolve_path(args.out), resolve_path(args.experiment)
+            resolve_path(args.bags),
+            resolve_path(args.out),
+            resolve_path(args.experiment),
+            args.estimator,
         )
     except (AnalysisError, OSError) as exc:
         print(f'analyze: error: {exc}', file=sys.stderr)
@@ -55,6 +76,12 @@ def main(argv: list[str] | None = None) -> int:
         for controller, dev in by_controller.items():
             print(
                 f'{condition:>8} {controller:>8}: '
+                + '  '.join(f'{a}={v:.5f} m' for a, v in dev.items())
+            )
+    for condition, by_controller in table['estimate']['ours'].items():
+        for controller, dev in by_controller.items():
+            print(
+                f'{condition:>8} {controller:>8} on the estimated torso state: '
                 + '  '.join(f'{a}={v:.5f} m' for a, v in dev.items())
             )
     print(f'analyze: wrote {args.out}/table2.json, report.md and figures')

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import yaml
 
 from fuzzypi_experiments.params import resolve_path
+
+ESTIMATED = '_estimated'  # run-name suffix of a run on the estimated torso state
 
 
 @dataclass(frozen=True)
@@ -17,10 +19,13 @@ class Case:
     payload_mass: float
     controller: str
     controller_parameters: tuple[tuple[str, object], ...] = ()  # fuzzy_pi_node overrides
+    # truth: sim_node publishes /torso/* (the paper's runs); estimator: estimator_node does
+    torso_state: str = 'truth'
 
     @property
     def name(self) -> str:
-        return f'{self.condition}_{self.controller}'
+        suffix = ESTIMATED if self.torso_state == 'estimator' else ''
+        return f'{self.condition}_{self.controller}{suffix}'
 
 
 def experiment_cases(experiment_file: str = 'config/experiment.yaml') -> tuple[list[Case], dict]:
@@ -32,3 +37,10 @@ def experiment_cases(experiment_file: str = 'config/experiment.yaml') -> tuple[l
         for controller, overrides in experiment['controllers'].items()
     ]
     return cases, experiment
+
+
+def estimated_cases(cases: list[Case], experiment: dict) -> list[Case]:
+    """The cases run again on the estimated torso state: those of the controllers that
+    config/experiment.yaml's ``estimator.controllers`` lists, named ``<case>_estimated``."""
+    wanted = (experiment.get('estimator') or {}).get('controllers') or []
+    return [replace(c, torso_state='estimator') for c in cases if c.controller in wanted]

@@ -75,6 +75,41 @@ def reach(run: RunSeries) -> float | None:
     return float(np.linalg.norm(run.measured - run.torso_position, axis=1).max())
 
 
+def estimator_accuracy(
+    truth_position: np.ndarray,
+    truth_orientation: np.ndarray,
+    truth_momentum: np.ndarray,
+    estimate_position: np.ndarray,
+    estimate_orientation: np.ndarray,
+    estimate_momentum: np.ndarray,
+) -> dict:
+    """The torso estimate against the truth, step by step ((N, 3) positions and momenta, (N, 4)
+    quaternions x, y, z, w): position error [mm], orientation error (the angle of the rotation
+    between the two) [deg], and the momentum's RMS error per axis, also as a percentage of the
+    run's momentum range (peak-to-peak of the truth) on that axis."""
+    position = np.linalg.norm(estimate_position - truth_position, axis=1) * 1000.0
+    qt = truth_orientation / np.linalg.norm(truth_orientation, axis=1, keepdims=True)
+    qe = estimate_orientation / np.linalg.norm(estimate_orientation, axis=1, keepdims=True)
+    # |q_t - q_e| = 2 sin(angle / 4) with the sign of q_e that makes them closest (q = -q):
+    # accurate for small angles, where 2 acos(q_t . q_e) is not.
+    qe = qe * np.where(np.sum(qt * qe, axis=1) < 0, -1.0, 1.0)[:, None]
+    chord = np.clip(np.linalg.norm(qt - qe, axis=1) / 2.0, 0.0, 1.0)
+    orientation = np.degrees(4.0 * np.arcsin(chord))
+    rms = np.sqrt(np.mean((estimate_momentum - truth_momentum) ** 2, axis=0))
+    span = np.ptp(truth_momentum, axis=0)
+    return {
+        'steps': len(position),
+        'position_max_mm': float(position.max()),
+        'position_rms_mm': float(np.sqrt(np.mean(position**2))),
+        'orientation_max_deg': float(orientation.max()),
+        'momentum_range': [float(v) for v in span],
+        'momentum_rms': [float(v) for v in rms],
+        'momentum_rms_percent': [
+            float(r / s * 100.0) if s > 0 else float('nan') for r, s in zip(rms, span, strict=True)
+        ],
+    }
+
+
 def percent_change(before: float, after: float) -> float:
     """(after - before) / before in %, NaN when ``before`` is not positive."""
     return (after - before) / before * 100.0 if before > 0 else float('nan')
@@ -102,3 +137,30 @@ def table2(
             table['ours'][condition][controller] = mean_abs_deviation(run, metric_start)
             table['runs'][run.name] = run_summary(run)
     return table
+
+
+def estimate_table(
+    truth: dict[str, dict[str, dict[str, float]]],
+    estimated: dict[tuple[str, str], RunSeries],
+    accuracy: dict[str, dict],
+    metric_start: float,
+) -> dict:
+    """table2.json's ``estimate``: Table 2 of the runs on the estimated torso state (``estimated``:
+    (condition, controller) -> run), their change against Table 2 on the truth (``truth``, the
+    ``ours`` of :func:`table2`) in %, the largest change, and the estimator's accuracy per run."""
+    ours: dict = {}
+    change: dict = {}
+    for (condition, controller), run in estimated.items():
+        dev = mean_abs_deviation(run, metric_start)
+        ours.setdefault(condition, {})[controller] = dev
+        base = truth[condition][controller]
+        change.setdefault(condition, {})[controller] = {
+            axis: percent_change(base[axis], dev[axis]) for axis in AXES
+        }
+    changes = [abs(v) for c in change.values() for k in c.values() for v in k.values()]
+    return {
+        'ours': ours,
+        'change_percent': change,
+        'largest_change_percent': max(changes) if changes else None,
+        'accuracy': accuracy,
+    }

@@ -46,6 +46,31 @@ Table 2, {metric}. Ours from the recorded bags; the paper's beside them.
 @each comparisons: - {condition}, {AXIS}: PI {pi:.5f} m, Fuzzy-PI {fuzzy:.5f} m \
 ({change:+.1f} %, Fuzzy-PI {verdict})
 
+## Table 2 on the estimated torso state
+
+@if estimate_rows: The same reach as on a real robot: `sim_node` publishes only what a real \
+humanoid driver does (`/joint_states`, `/imu/torso`, `/clock`; `torso_state: estimator`) and \
+`estimator_node` makes `/torso/pose` and `/torso/angular_momentum` from them (the legs' \
+kinematics anchored at the feet, the IMU's orientation and angular velocity: \
+`fuzzypi_control/estimator.py`). Each cell: on the truth / on the estimate (change).
+@if estimate_rows:
+@if estimate_rows: | axis | {estimate_columns} |
+@if estimate_rows: | --- |{estimate_rule}
+@each estimate_rows: | {AXIS} (m) | {cells} |
+@if estimate_rows:
+@if estimate_rows: - The largest change of a deviation is {largest_change:.3f} %: \
+{estimate_verdict}
+@if estimate_rows: - The estimate against the sim's ground truth (`/truth/torso/*`, recorded \
+in the same bags), over every step:
+@if estimate_rows:
+@if estimate_rows: | run | steps | torso position error, max [mm] | orientation error, max [deg] \
+| momentum RMS error x / y / z [% of range] | momentum range x / y / z [N m s] |
+@if estimate_rows: | --- | --- | --- | --- | --- | --- |
+@each accuracy_rows: | {name} | {steps} | {position_max_mm:.4f} | {orientation_max_deg:.1e} | \
+{rms} | {span} |
+@if no_estimate: No run on the estimated torso state was recorded (`run_experiment.sh \
+--no-estimator`, or no `estimator.controllers` in the experiment file).
+
 ## Runs
 
 | run | steps | duration [s] | saturated steps | max abs H_y [N m s] | max abs torso pitch [deg] |
@@ -109,6 +134,7 @@ appears to be, which is one reason our deviations are smaller.
 
 _DIRECTIVE = re.compile(r'@(each|if) (\w+): ?(.*)$')
 DROP_WINDOW = 25  # control steps (0.1 s at 4 ms) over which the largest Kp_z drop is sought
+ESTIMATE_GOAL = 5.0  # % by which Table 2 on the estimate may differ from Table 2 on the truth
 
 
 def render(template: str, values: Mapping) -> str:
@@ -280,6 +306,24 @@ def report_values(
                     'agreement': 'the same' if same else 'the opposite',
                 }
             )
+    estimate = table.get('estimate') or {'ours': {}, 'accuracy': {}, 'change_percent': {}}
+    pairs = [(c, k) for c in conditions for k in controllers if k in estimate['ours'].get(c, {})]
+    estimate_rows = [
+        {
+            'AXIS': axis.upper(),
+            'cells': ' | '.join(
+                f'{ours[c][k][axis]:.5f} / {estimate["ours"][c][k][axis]:.5f} '
+                f'({estimate["change_percent"][c][k][axis]:+.2f} %)'
+                for c, k in pairs
+            ),
+        }
+        for axis in AXES
+        if pairs
+    ]
+    largest = estimate.get('largest_change_percent') or 0.0
+    worst_rms = max(
+        (max(a['momentum_rms_percent']) for a in estimate['accuracy'].values()), default=0
+    )
     first = next(iter(runs.values()))
     window_steps = sum(int((r.t >= metric_start - 1e-9).sum()) for r in runs.values())
     return {
@@ -329,6 +373,25 @@ def report_values(
         'ablations': ablations,
         'payload_effects': payload_effects,
         'figures': [{'stem': p.stem, 'path': p.relative_to(out)} for p in figures],
+        'estimate_columns': ' | '.join(f'{c} {k}' for c, k in pairs),
+        'estimate_rule': ' --- |' * len(pairs),
+        'estimate_rows': estimate_rows,
+        'no_estimate': not estimate_rows,
+        'largest_change': largest,
+        'estimate_verdict': f'within the {ESTIMATE_GOAL:g} % goal.'
+        if largest <= ESTIMATE_GOAL
+        else f'beyond the {ESTIMATE_GOAL:g} % goal. The estimate differs from the truth by up '
+        f'to {worst_rms:.1f} % of the momentum range (RMS, table below), and the fuzzy rules turn '
+        f'that difference into different Kp/Ki, which move the arm differently from then on.',
+        'accuracy_rows': [
+            {
+                **a,
+                'name': name,
+                'rms': ' / '.join(f'{v:.2f}' for v in a['momentum_rms_percent']),
+                'span': ' / '.join(f'{v:.3f}' for v in a['momentum_range']),
+            }
+            for name, a in estimate['accuracy'].items()
+        ],
     }
 
 

@@ -4,9 +4,11 @@ For each condition (no payload, 5 kg tool) and each controller (pi, fuzzy_pi, an
 fuzzy_pi_error_only ablation) of config/experiment.yaml, start every node as its own process with
 scripts/run_node.sh (``ros2 run`` where the ros2 CLI exists), record the run to
 ``bags/<condition>_<controller>/``, stop everything cleanly when the sim reaches the end of the
-reach, then analyse the bags into ``results/`` (``analyze``).
+reach, then analyse the bags into ``results/`` (``analyze``). The controllers of the file's
+``estimator`` section run once more on the estimated torso state (sim_node ``torso_state:
+estimator`` and estimator_node in the graph), to ``bags/<condition>_<controller>_estimated/``.
 
-    run_experiment [--only <condition>_<controller>]... [--no-analysis]
+    run_experiment [--only <run>]... [--no-estimator] [--no-analysis]
         [--experiment config/experiment.yaml] [--bags bags] [--results results] [--duration S]
 
 Ctrl-C (or SIGTERM), or any node dying, stops the whole graph (SIGINT, then SIGTERM, then SIGKILL,
@@ -42,7 +44,7 @@ from types import FrameType
 
 import yaml
 
-from fuzzypi_experiments.experiment import Case, experiment_cases
+from fuzzypi_experiments.experiment import Case, estimated_cases, experiment_cases
 from fuzzypi_experiments.supervisor import (
     Graph,
     NodeExitedError,
@@ -74,6 +76,7 @@ class Experiment:
     duration: str  # s of sim time, passed to sim_node's stop_after as written
     record_topics: tuple[str, ...]
     recorder_parameters: tuple[tuple[str, str], ...] = ()  # bag_record overrides (`recorder:`)
+    estimator_topics: tuple[str, ...] = ()  # recorded besides record_topics in estimated runs
 
 
 @dataclass(frozen=True)
@@ -89,14 +92,17 @@ class Run:
         return self.case.name
 
 
-def load_experiment(file: Path, duration: str | None) -> Experiment:
+def load_experiment(file: Path, duration: str | None, estimator: bool = True) -> Experiment:
     if not file.is_file():
         raise ExperimentError(f'no experiment file {file}')
     try:
         cases, doc = experiment_cases(str(file))
+        if estimator:
+            cases += estimated_cases(cases, doc)
         duration = str(doc['duration']) if duration is None else duration
         topics = doc.get('record_topics') or []
         recorder = dict(doc.get('recorder') or {})
+        estimator_topics = tuple((doc.get('estimator') or {}).get('record_topics') or [])
     except (yaml.YAMLError, KeyError, TypeError, AttributeError, ValueError) as exc:
         raise ExperimentError(f'{file}: not a valid experiment file: {exc!r}') from exc
     try:
@@ -106,17 +112,24 @@ def load_experiment(file: Path, duration: str | None) -> Experiment:
     if not isinstance(topics, list) or not all(isinstance(t, str) for t in topics):
         raise ExperimentError(f'{file}: record_topics must be a list of topic names')
     recorder_parameters = tuple((str(k), str(v)) for k, v in recorder.items())
-    return Experiment(file, cases, duration, tuple(topics), recorder_parameters)
+    return Experiment(
+        file, cases, duration, tuple(topics), recorder_parameters, tuple(map(str, estimator_topics))
+    )
 
 
 def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, list[str]]]:
     """(name, package, executable, arguments) of the nodes of one run, in start order: the
-    recorder, ik_node, fuzzy_pi_node, and sim_node last (it starts stepping once the others are
-    there, the recorder included: ``lockstep_min_subscribers:=2``)."""
+    recorder, ik_node, fuzzy_pi_node, estimator_node in an estimated run, and sim_node last (it
+    starts stepping once the others are there, the recorder included:
+    ``lockstep_min_subscribers:=2``)."""
+    estimated = run.case.torso_state == 'estimator'
+    topics = experiment.record_topics
+    if estimated and topics:
+        topics += tuple(t for t in experiment.estimator_topics if t not in topics)
     recorder = ['--ros-args', '--params-file', 'config/bag.yaml']
     recorder += ['-p', f'bag_record:output:={run.bag}']
-    if experiment.record_topics:
-        recorder += ['-p', f'bag_record:topics:=[{",".join(experiment.record_topics)}]']
+    if topics:
+        recorder += ['-p', f'bag_record:topics:=[{",".join(topics)}]']
     for key, value in experiment.recorder_parameters:
         recorder += ['-p', f'bag_record:{key}:={value}']
     controller = ['--ros-args', '--params-file', 'config/robot.yaml']
@@ -128,12 +141,18 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
     sim += ['-p', f'sim_node:stop_after:={experiment.duration}']
     sim += ['-p', 'sim_node:lockstep_min_subscribers:=2']
     ik = ['--ros-args', '--params-file', 'config/robot.yaml', '--params-file', 'config/ik.yaml']
-    return [
+    nodes = [
         (RECORDER, 'fuzzypi_bag', 'bag_record', recorder),
         ('ik', 'fuzzypi_control', 'ik_node', ik),
         ('controller', 'fuzzypi_control', 'fuzzy_pi_node', controller),
-        (SIM, 'fuzzypi_sim', 'sim_node', sim),
     ]
+    if estimated:
+        sim += ['-p', 'sim_node:torso_state:=estimator']
+        estimator = ['--ros-args', '--params-file', 'config/robot.yaml']
+        estimator += ['--params-file', 'config/estimator.yaml']
+        estimator += ['-p', f'estimator_node:payload_mass:={run.case.payload_mass}']
+        nodes.append(('estimator', 'fuzzypi_control', 'estimator_node', estimator))
+    return [*nodes, (SIM, 'fuzzypi_sim', 'sim_node', sim)]
 
 
 class Interrupt:
@@ -243,7 +262,13 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         action='append',
         default=[],
         metavar='RUN',
-        help='run only <condition>_<controller> (repeatable), e.g. mass_fuzzy_pi',
+        help='run only <condition>_<controller>[_estimated] (repeatable), e.g. mass_fuzzy_pi',
+    )
+    parser.add_argument(
+        '--no-estimator',
+        dest='estimator',
+        action='store_false',
+        help="skip the runs on the estimated torso state (the experiment file's estimator runs)",
     )
     parser.add_argument(
         '--no-analysis', dest='analysis', action='store_false', help='record only, no analyze'
@@ -278,7 +303,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             f'ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"]}',
             flush=True,
         )
-        experiment = load_experiment(args.experiment, args.duration)
+        experiment = load_experiment(args.experiment, args.duration, args.estimator)
         try:
             stall_timeout = float(os.environ.get(STALL_VARIABLE, '60'))
         except ValueError:
@@ -316,6 +341,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.analysis:
         command = [str(run_node), 'fuzzypi_experiments', 'analyze', '--bags', str(args.bags)]
         command += ['--out', str(args.results), '--experiment', str(args.experiment)]
+        command += [] if args.estimator else ['--no-estimator']
         if subprocess.run(command, cwd=project_root(), check=False).returncode != 0:
             return 130 if interrupt else 1
     return 0

@@ -4,7 +4,10 @@
 lockstep and realtime stepping, command checks, counters and status, no rclpy): it declares the
 driver parameters, builds the plant with ``make_plant(node)`` (which declares the plant's own),
 and wires ``/arm_controller/commands``, the state topics, ``/diagnostics`` and ``~/reset`` to the
-core. QoS: :data:`fuzzypi_common.qos.CONTRACT_QOS` on every contract topic.
+core. QoS: :data:`fuzzypi_common.qos.CONTRACT_QOS` on every contract topic. The torso's pose and
+momentum go to ``/truth/torso/*`` always and, with ``torso_state: truth`` (the default), to
+``/torso/pose`` and ``/torso/angular_momentum`` too; with ``torso_state: estimator`` the driver
+publishes only what a real humanoid driver does and leaves those two to ``estimator_node``.
 
 :func:`run` starts one driver node; a bad configuration (a parameter, the URDF) is logged with its
 cause and ends the process with :data:`EXIT_BAD_CONFIG` (2), without a traceback.
@@ -36,6 +39,9 @@ from fuzzypi_sim.parameters import declare_number
 from fuzzypi_sim.state import Plant, WorldState
 
 COMMAND_TOPIC = '/arm_controller/commands'
+MOMENTUM = '/torso/angular_momentum'
+TRUTH_POSE = '/truth/torso/pose'  # the simulator's ground truth, whatever torso_state says
+TRUTH_MOMENTUM = '/truth/torso/angular_momentum'
 EXIT_BAD_CONFIG = 2  # exit code of a driver that cannot start on its configuration
 START_ERRORS = (SimError, ParameterException, ValueError, TypeError)
 
@@ -57,10 +63,15 @@ class DriverNode(Node):
         self._pub_clock = self.create_publisher(Clock, '/clock', CONTRACT_QOS)
         self._pub_joints = self.create_publisher(JointState, '/joint_states', CONTRACT_QOS)
         self._pub_imu = self.create_publisher(Imu, '/imu/torso', CONTRACT_QOS)
-        self._pub_momentum = self.create_publisher(
-            Vector3Stamped, '/torso/angular_momentum', CONTRACT_QOS
+        # Ground truth, always; on the contract topics too unless estimator_node provides them.
+        self._pub_truth_pose = self.create_publisher(PoseStamped, TRUTH_POSE, CONTRACT_QOS)
+        self._pub_truth_momentum = self.create_publisher(
+            Vector3Stamped, TRUTH_MOMENTUM, CONTRACT_QOS
         )
-        self._pub_pose = self.create_publisher(PoseStamped, '/torso/pose', CONTRACT_QOS)
+        self._pub_momentum = self._pub_pose = None
+        if params.torso_state == 'truth':
+            self._pub_momentum = self.create_publisher(Vector3Stamped, MOMENTUM, CONTRACT_QOS)
+            self._pub_pose = self.create_publisher(PoseStamped, '/torso/pose', CONTRACT_QOS)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._sub_cmd = self.create_subscription(
             Float64MultiArray, COMMAND_TOPIC, self._on_command, CONTRACT_QOS
@@ -75,7 +86,8 @@ class DriverNode(Node):
         self.get_logger().info(
             f'{params.mode} driver ready: {len(self.plant.joint_names)} joints, arm '
             f'{list(params.arm_joints)}, control_period {params.control_period} s, stop_after '
-            f'{params.stop_after or "never"}, command_timeout {params.command_timeout} s'
+            f'{params.stop_after or "never"}, command_timeout {params.command_timeout} s, '
+            f'torso state from {params.torso_state}'
         )
 
     @property
@@ -103,19 +115,28 @@ class DriverNode(Node):
             base_link=d('base_link', 'torso').value,
             arm_joints=tuple(d('arm_joints', list(ARM_JOINTS)).value),
             lockstep_min_subscribers=d('lockstep_min_subscribers', 1).value,
+            torso_state=d('torso_state', 'truth').value,
         )
 
     # ---- the core's inputs --------------------------------------------------------------------
     def _graph_missing(self) -> list[str]:
-        """What the lockstep start still waits for (matched endpoints, not graph entries)."""
+        """What the lockstep start still waits for: matched endpoints of our own topics; with
+        torso_state estimator, the estimator (on /imu/torso) and, as graph entries (another node
+        publishes it), the consumers of its /torso/angular_momentum."""
         missing = []
         if self._sub_cmd.get_publisher_count() < 1:
             missing.append(f'a publisher on {COMMAND_TOPIC}')
         n = self.params.lockstep_min_subscribers
-        for pub, topic in (
-            (self._pub_joints, '/joint_states'),
-            (self._pub_momentum, '/torso/angular_momentum'),
-        ):
+        ours = [(self._pub_joints, '/joint_states')]
+        if self._pub_momentum is not None:
+            ours.append((self._pub_momentum, MOMENTUM))
+        else:
+            ours.append((self._pub_imu, '/imu/torso'))
+            if self.count_publishers(MOMENTUM) < 1:
+                missing.append(f'a publisher on {MOMENTUM} (estimator_node)')
+            if self.count_subscribers(MOMENTUM) < n:
+                missing.append(f'{n} subscriber(s) on {MOMENTUM}')
+        for pub, topic in ours:
             if pub.get_subscription_count() < n:
                 missing.append(f'{n} subscriber(s) on {topic}')
         return missing
@@ -134,9 +155,13 @@ class DriverNode(Node):
         p = self.params
         m = state_messages(state, stamp_ns, p.world_frame, p.base_link)
         self._pub_clock.publish(m.clock)
-        self._pub_pose.publish(m.pose)
+        self._pub_truth_pose.publish(m.pose)
+        self._pub_truth_momentum.publish(m.momentum)
+        if self._pub_pose is not None:
+            self._pub_pose.publish(m.pose)
         self._pub_imu.publish(m.imu)
-        self._pub_momentum.publish(m.momentum)
+        if self._pub_momentum is not None:
+            self._pub_momentum.publish(m.momentum)
         self._pub_joints.publish(m.joints)
 
     def publish_status(self, status: DriverStatus) -> None:

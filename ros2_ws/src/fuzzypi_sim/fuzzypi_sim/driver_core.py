@@ -40,6 +40,7 @@ from fuzzypi_sim.state import Plant, WorldState
 EXIT_FALLEN = 3  # exit code when the robot fell in a run with stop_after
 GRAPH_GRACE_TICKS = 3  # lockstep start: the graph must be complete on 3 ticks (0.2 s) in a row
 STALE_WINDOW_NS = 10**10  # a reception stamp older than this (10 s) is not trusted as a clock
+TORSO_STATES = ('truth', 'estimator')  # DriverParams.torso_state
 
 
 @dataclass(frozen=True)
@@ -55,10 +56,18 @@ class DriverParams:
     base_link: str
     arm_joints: tuple[str, ...]
     lockstep_min_subscribers: int = 1
+    # truth: the driver also publishes its ground truth on /torso/pose and
+    # /torso/angular_momentum (the paper's reproduction); estimator: only the real-driver
+    # contract, those two left to estimator_node. /truth/torso/* are published in both.
+    torso_state: str = 'truth'
 
     def __post_init__(self) -> None:
         if self.mode not in ('lockstep', 'realtime'):
             raise SimConfigError(f"mode must be 'lockstep' or 'realtime', got {self.mode!r}")
+        if self.torso_state not in TORSO_STATES:
+            raise SimConfigError(
+                f"torso_state must be 'truth' or 'estimator', got {self.torso_state!r}"
+            )
         if not (math.isfinite(self.control_period) and self.control_period > 0):
             raise SimConfigError(f'control_period must be > 0 s, got {self.control_period}')
         if not math.isfinite(self.command_timeout) or self.command_timeout < 0:

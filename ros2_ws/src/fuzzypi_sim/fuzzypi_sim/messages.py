@@ -2,8 +2,9 @@
 
 One function per published thing: :func:`state_messages` (``/clock``, ``/torso/pose``,
 ``/imu/torso``, ``/torso/angular_momentum``, ``/joint_states`` of one step, all stamped with the
-step's integer-ns stamp) and :func:`diagnostics_message` (``/diagnostics``). Frames and units are
-those of the top-level README's driver contract.
+step's integer-ns stamp; the pose and the momentum also go to ``/truth/torso/*``) and
+:func:`diagnostics_message` (``/diagnostics``). Frames and units are those of the top-level
+README's driver contract.
 """
 
 from __future__ import annotations
