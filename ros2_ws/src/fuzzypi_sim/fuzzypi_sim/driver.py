@@ -20,7 +20,7 @@ from collections.abc import Callable
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from fuzzypi_common.qos import CONTRACT_QOS
-from geometry_msgs.msg import PoseStamped, Vector3Stamped
+from geometry_msgs.msg import PointStamped, PolygonStamped, PoseStamped, Vector3Stamped
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -34,7 +34,7 @@ from fuzzypi_sim.commands import CommandCounters
 from fuzzypi_sim.config import ARM_JOINTS
 from fuzzypi_sim.driver_core import DriverCore, DriverParams, DriverStatus
 from fuzzypi_sim.errors import SimError
-from fuzzypi_sim.messages import diagnostics_message, state_messages
+from fuzzypi_sim.messages import diagnostics_message, state_messages, support_messages
 from fuzzypi_sim.parameters import declare_number
 from fuzzypi_sim.state import Plant, WorldState
 
@@ -73,6 +73,9 @@ class DriverNode(Node):
             self._pub_momentum = self.create_publisher(Vector3Stamped, MOMENTUM, CONTRACT_QOS)
             self._pub_pose = self.create_publisher(PoseStamped, '/torso/pose', CONTRACT_QOS)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        # The balance read-out (centre of pressure, support polygon) of a plant that has one.
+        self._pub_cop = self.create_publisher(PointStamped, '/support/cop', CONTRACT_QOS)
+        self._pub_polygon = self.create_publisher(PolygonStamped, '/support/polygon', CONTRACT_QOS)
         self._sub_cmd = self.create_subscription(
             Float64MultiArray, COMMAND_TOPIC, self._on_command, CONTRACT_QOS
         )
@@ -162,6 +165,10 @@ class DriverNode(Node):
         self._pub_imu.publish(m.imu)
         if self._pub_momentum is not None:
             self._pub_momentum.publish(m.momentum)
+        support = support_messages(state, stamp_ns, p.world_frame)
+        if support is not None:
+            self._pub_cop.publish(support[0])
+            self._pub_polygon.publish(support[1])
         self._pub_joints.publish(m.joints)
 
     def publish_status(self, status: DriverStatus) -> None:

@@ -2,9 +2,10 @@
 
 One function per published thing: :func:`state_messages` (``/clock``, ``/torso/pose``,
 ``/imu/torso``, ``/torso/angular_momentum``, ``/joint_states`` of one step, all stamped with the
-step's integer-ns stamp; the pose and the momentum also go to ``/truth/torso/*``) and
-:func:`diagnostics_message` (``/diagnostics``). Frames and units are those of the top-level
-README's driver contract.
+step's integer-ns stamp; the pose and the momentum also go to ``/truth/torso/*``),
+:func:`support_messages` (``/support/cop``, ``/support/polygon``: the balance read-out of a plant
+that has one) and :func:`diagnostics_message` (``/diagnostics``). Frames and units are those of
+the top-level README's driver contract.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from typing import NamedTuple
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from fuzzypi_common.stamps import set_stamp
-from geometry_msgs.msg import PoseStamped, Vector3Stamped
+from geometry_msgs.msg import Point32, PointStamped, PolygonStamped, PoseStamped, Vector3Stamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
@@ -67,6 +68,25 @@ def state_messages(
     joints.velocity = s.velocities.tolist()
     joints.effort = s.efforts.tolist()
     return StateMessages(Clock(clock=t), pose, imu, momentum, joints)
+
+
+def support_messages(
+    state: WorldState, stamp_ns: int, world_frame: str
+) -> tuple[PointStamped, PolygonStamped] | None:
+    """The centre of pressure and the support polygon of one step (world frame, on the ground;
+    NaN / empty without ground contact), or None for a plant without a balance read-out."""
+    if state.cop is None or state.support_polygon is None:
+        return None
+    t = set_stamp(Time(), stamp_ns)
+    cop = PointStamped()
+    cop.header.stamp, cop.header.frame_id = t, world_frame
+    cop.point.x, cop.point.y, cop.point.z = (float(v) for v in state.cop)
+    polygon = PolygonStamped()
+    polygon.header.stamp, polygon.header.frame_id = t, world_frame
+    polygon.polygon.points = [
+        Point32(x=float(x), y=float(y), z=0.0) for x, y in state.support_polygon
+    ]
+    return cop, polygon
 
 
 def diagnostics_message(name: str, status: DriverStatus) -> DiagnosticArray:
