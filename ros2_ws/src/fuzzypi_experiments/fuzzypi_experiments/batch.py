@@ -276,9 +276,9 @@ def run_scenarios(
             fell = f'FELL at {row["fall_t"]:.2f} s' if row['fell'] else 'standing'
             log(
                 f'\r{label}: {row["duration"]:.1f} s in {run.wall:.1f} s ({row["rtf"]:.2f}x), '
-                f'err x/z {row["err_x_mean"]:.4f}/{row["err_z_mean"]:.4f} m, jerk '
-                f'{row["rms_joint_jerk"]:.3g} rad/s^3, pitch {row["peak_pitch_deg"]:.2f} deg, '
-                f'{fell}'
+                f'err x/z {_num(row["err_x_mean"])}/{_num(row["err_z_mean"])} m, jerk '
+                f'{_num(row["rms_joint_jerk"])} rad/s^3, pitch {_num(row["peak_pitch_deg"])} '
+                f'deg, {fell}'
             )
     write_rows(rows, out)
     return rows
@@ -295,6 +295,10 @@ def write_rows(rows: list[dict], out: Path) -> None:
         writer.writeheader()
         for row in clean:
             writer.writerow({k: '' if v is None else v for k, v in row.items()})
+
+
+def _num(value: object) -> str:
+    return f'{value:.4g}' if isinstance(value, float) else str(value)
 
 
 def _json_value(value: object) -> object:

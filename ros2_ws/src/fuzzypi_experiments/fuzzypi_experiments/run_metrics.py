@@ -167,12 +167,12 @@ def run_metrics(
     err = run.desired - run.measured
     start, end = window
     in_window = (run.t >= start - 1e-9) & (run.t <= end + 1e-9)
-    if not in_window.any():
-        raise AnalysisError(
-            f'{run.name}: no samples in the metric window {start}-{end} s '
-            f'(the run ends at {run.t[-1]:.3f} s)'
-        )
-    out: dict[str, object] = {**_stats(err[in_window], ''), **_stats(err, '_all')}
+    # A run that fell before the window has no tracking error in it (None), its other metrics
+    # still count.
+    window_stats = (
+        _stats(err[in_window], '') if in_window.any() else {k: None for k in _stats(err[:1], '')}
+    )
+    out: dict[str, object] = {**window_stats, **_stats(err, '_all')}
     out['peak_momentum_y'] = float(np.abs(run.momentum[:, 1]).max()) if len(run.momentum) else None
     out['peak_pitch_deg'] = float(np.degrees(np.abs(run.pitch).max())) if len(run.pitch) else None
 

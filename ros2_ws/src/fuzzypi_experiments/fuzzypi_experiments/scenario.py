@@ -39,6 +39,7 @@ from fuzzypi_sim.errors import SimError
 
 from fuzzypi_experiments.params import resolve_path
 
+PACKAGE = 'fuzzypi_experiments'  # whose share holds config/ where installed
 TOP_KEYS = {'name', 'description', 'duration', 'metric_window', 'seed', 'trajectory', 'payload',
             'realism'}  # fmt: skip
 PAYLOAD_KEYS = {'mass': 'payload_mass', 'offset': 'payload_offset', 'radius': 'payload_radius',
@@ -115,7 +116,7 @@ def scenario_files(paths: Iterable[str | Path]) -> list[Path]:
     for p in paths:
         path = Path(p)
         if not path.exists():
-            path = resolve_path(p)
+            path = resolve_path(p, PACKAGE)
         if path.is_dir():
             files = sorted(path.glob('*.yaml'))
             if not files:
@@ -134,7 +135,7 @@ def _find(ref: str, scenario: Path) -> Path:
     if candidate.is_absolute():
         return candidate
     beside = scenario.parent / candidate
-    return beside if beside.exists() else resolve_path(ref)
+    return beside if beside.exists() else resolve_path(ref, PACKAGE)
 
 
 def load_scenario(path: str | Path, kinematics: Any | None = None) -> Scenario:
