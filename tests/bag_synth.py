@@ -91,7 +91,7 @@ class Payloads:
             ]  # fmt: skip
             msg = T['fuzzypi_msgs/msg/FuzzyPIState'](
                 header=self._header(ns, 'world'), mode=1, set_names=['NL', 'NS', 'ZO', 'PS', 'PL'],
-                axes=axes, trajectory_time=s, rejected_inputs=k // 100,
+                axes=axes, trajectory_time=s, rejected_inputs=k // 100, status=0,
             )  # fmt: skip
         return bytes(self.ts.serialize_cdr(msg, TYPES[topic][0]))
 

@@ -78,7 +78,7 @@ def write_run(folder, ts, run: int, controller: str) -> None:
             )  # fmt: skip
         state = T['fuzzypi_msgs/msg/FuzzyPIState'](
             header=header, mode=1 if fuzzy else 0, set_names=['NL', 'NS', 'ZO', 'PS', 'PL'],
-            axes=axes, trajectory_time=float(t[k]), rejected_inputs=0,
+            axes=axes, trajectory_time=float(t[k]), rejected_inputs=0, status=0,
         )  # fmt: skip
         V3, Q = T['geometry_msgs/msg/Vector3'], T['geometry_msgs/msg/Quaternion']
         pitch = 0.01 * math.sin(t[k])

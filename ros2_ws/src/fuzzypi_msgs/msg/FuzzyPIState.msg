@@ -7,8 +7,8 @@ uint8 STATUS_HOLDING = 1      # disabled (~/enable false): holding the end-effec
 
 std_msgs/Header header        # stamp = the control step's sim time, frame_id = world frame
 uint8 mode
+uint8 status                  # STATUS_*
 string[5] set_names           # names of the fuzzy sets, e.g. NL NS ZO PS PL
 FuzzyPIAxis[3] axes           # x, y, z in that order
 float64 trajectory_time       # time since the reference trajectory started [s]
 uint32 rejected_inputs        # inputs rejected so far (NaN, unpaired, out of order)
-uint8 status                  # STATUS_* (last, so bags recorded before it still decode)
