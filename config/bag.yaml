@@ -52,9 +52,13 @@ bag_play:
     # true: publish /clock = bag time before each message (for sim-time nodes listening to the
     # replay) and do not replay a recorded /clock.
     publish_clock: false
-    # Start once every publisher has this many subscriptions (0: start at once), waiting at most
-    # wait_timeout [s]: reliable DDS does not deliver to readers that match after a publish.
+    # Start once every publisher has this many subscriptions and no new one has come for
+    # discovery_settle [s], waiting at most wait_timeout [s]: reliable DDS does not deliver to
+    # readers that match after a publish, and a recorder of every topic (scripts/record.sh)
+    # subscribes only once it has discovered our publishers (its discovery_period 0.5 s plus
+    # DDS discovery: 2 s covers both). discovery_settle 0 and wait_for_subscribers 0: at once.
     wait_for_subscribers: 0
+    discovery_settle: 2.0
     wait_timeout: 10.0
     # Publisher history (at least): a reliable keep-last writer overwrites samples a slow
     # reader has not acknowledged yet; 100 is 0.4 s of one 250 Hz topic.

@@ -5,8 +5,10 @@
 Parameters (see config/bag.yaml): ``bag`` (or the first plain argument), ``rate`` (time
 factor, 2.0 = twice as fast), ``start_offset`` [s into the bag], ``topics`` (empty: all),
 ``loop``, ``publish_clock`` (publish ``/clock`` = the bag time of each message before it, and
-skip a recorded /clock), ``wait_for_subscribers`` (start when every publisher has that many
-subscriptions, at most ``wait_timeout`` s), ``queue_depth`` (publisher history, at least).
+skip a recorded /clock), ``wait_for_subscribers`` and ``discovery_settle`` (start when every
+publisher has that many subscriptions and none has come for that long, at most ``wait_timeout``
+s, so a recorder started beside the player misses nothing), ``queue_depth`` (publisher
+history, at least).
 Remap topics with ROS remapping (``-r from:=to``). Each publisher takes the reliability and
 durability recorded for its topic, and a depth of at least ``queue_depth``.
 Refuses foreign, damaged and unindexed files and types not installed here: one-line error,
@@ -95,6 +97,7 @@ class Player(Node):
         self.publish_clock = self.declare_parameter('publish_clock', False).value
         self.wait_subs = self.declare_parameter('wait_for_subscribers', 0).value
         self.wait_timeout = self.declare_parameter('wait_timeout', 10.0).value
+        self.settle = self.declare_parameter('discovery_settle', 2.0).value
         depth = self.declare_parameter('queue_depth', 100).value
         if not path:
             raise ConfigError('no bag given (argument or parameter bag).')
@@ -129,16 +132,30 @@ class Player(Node):
         self.published = dict.fromkeys(names, 0)
 
     def wait_for_subscribers(self, stop: list[bool]) -> None:
-        if self.wait_subs <= 0:
-            return
+        """Start once the subscribers that are coming have matched: every publisher has at
+        least ``wait_for_subscribers`` subscriptions and no count has changed for
+        ``discovery_settle`` s (a recorder of all topics subscribes only after it has seen our
+        publishers), at most ``wait_timeout`` s; reliable DDS sends nothing to late readers."""
         pubs = list(self.pubs.values()) + ([self.clock_pub] if self.clock_pub else [])
-        deadline = time.monotonic() + self.wait_timeout
-        while not stop and time.monotonic() < deadline:
-            if all(p.get_subscription_count() >= self.wait_subs for p in pubs):
-                time.sleep(0.2)  # let the readers finish their side of the match
+        start = time.monotonic()
+        counts: list[int] = []
+        changed = start
+        while not stop and time.monotonic() - start < self.wait_timeout:
+            now = time.monotonic()
+            current = [p.get_subscription_count() for p in pubs]
+            if current != counts:
+                counts, changed = current, now
+            if all(n >= self.wait_subs for n in counts) and now - changed >= self.settle:
+                self.get_logger().info(
+                    f'{sum(counts)} subscription(s) matched on {len(pubs)} topic(s) after '
+                    f'{now - start:.1f} s'
+                )
                 return
             time.sleep(0.02)
-        self.get_logger().warn(f'starting without {self.wait_subs} subscriber(s) on every topic')
+        self.get_logger().warn(
+            f'starting after {self.wait_timeout} s without {self.wait_subs} subscriber(s) on '
+            f'every topic, or while subscriptions were still arriving'
+        )
 
     def play_once(self, stop: list[bool]) -> None:
         start_ns = self.bag.start_ns + period_ns(self.offset)

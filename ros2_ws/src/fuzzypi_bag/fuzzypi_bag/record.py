@@ -83,6 +83,8 @@ class Recorder(Node):
         self.sim_ns: int | None = None
         self.dropped_before_clock: dict[str, int] = {}
         self.held_for_clock: list[tuple[int, int, bytes]] = []  # latched, before any /clock
+        self.first_sequence: dict[str, int | None] = {}  # publication sequence of the first
+        self.missed_before_subscription: dict[str, int] = {}
         self.skipped: set[str] = set()
         self.subs: dict[str, object] = {}
         self.received = 0
@@ -193,6 +195,8 @@ class Recorder(Node):
             if channels[0] is None:  # subscribed ahead: registered at the first message
                 channels[0], _ = self._register(topic, msgtype)
                 self.get_logger().info(f'recording {topic} [{msgtype}] (subscribed ahead)')
+            if topic not in self.first_sequence:
+                self._first_message(topic, info, latched)
             if sim_time:
                 if self.sim_ns is None and latched:
                     # A latched message (sent once, at start) is kept for the first /clock.
@@ -213,6 +217,19 @@ class Recorder(Node):
 
         return on_message
 
+    def _first_message(self, topic: str, info: dict, latched: bool) -> None:
+        """A topic whose first message reaching us is not its publisher's first started before
+        we subscribed: say how many messages the bag lacks (a latched topic resends its last)."""
+        sequence = info.get('publication_sequence_number')
+        self.first_sequence[topic] = sequence
+        if latched or not isinstance(sequence, int) or sequence <= 1:
+            return
+        self.missed_before_subscription[topic] = sequence - 1
+        self.get_logger().warn(
+            f'{topic} started before the recorder subscribed: its first {sequence - 1} '
+            f'message(s) are not in the bag'
+        )
+
     def _release_held(self, log_time: int | None) -> None:
         """Write the latched messages held for the first /clock (``None``: their publish time)."""
         for channel, publish_time, data in self.held_for_clock:
@@ -227,15 +244,19 @@ class Recorder(Node):
         counts = self.writer.counts()
         for topic, n in sorted(self.dropped_before_clock.items()):
             self.writer.custom_data[f'dropped_before_clock:{topic}'] = str(n)
+        for topic, n in sorted(self.missed_before_subscription.items()):
+            self.writer.custom_data[f'missed_before_subscription:{topic}'] = str(n)
         self.writer.custom_data['recorder'] = 'fuzzypi_bag/bag_record'
         self.writer.close()
         total = sum(counts.values())
         for topic, n in sorted(counts.items()):
             self.get_logger().info(f'stored {topic}: {n}')
         dropped = sum(self.dropped_before_clock.values())
+        missed = sum(self.missed_before_subscription.values())
         self.get_logger().info(
             f'bag closed: {self.writer.folder} stored {total} messages'
-            f' on {len(counts)} topics, {dropped} dropped before the first /clock'
+            f' on {len(counts)} topics, {dropped} dropped before the first /clock,'
+            f' {missed} published before the recorder subscribed'
         )
         return counts
 
