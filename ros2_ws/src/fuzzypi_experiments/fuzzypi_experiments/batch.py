@@ -68,6 +68,7 @@ RUN_COLUMNS = {
     'scenario': 'scenario name',
     'controller': 'controller name (the experiment file)',
     'seed': 'noise seed',
+    'expect_fall': 'true if the scenario is meant to make the robot fall',
     'duration': 's of sim time run',
     'steps': 'control steps (states) of the run',
     'wall_s': 's of wall time, world building and settling included',
@@ -266,6 +267,7 @@ def run_scenarios(
                 'scenario': scenario.name,
                 'controller': name,
                 'seed': scenario.seed,
+                'expect_fall': scenario.expect_fall,
                 'duration': float(run.series.t[-1] + run.series.t0),
                 'steps': len(run.series.t),
                 'wall_s': round(run.wall, 3),
@@ -388,7 +390,14 @@ def _main_scenarios(parser: argparse.ArgumentParser, args: argparse.Namespace) -
         print(f'batch_run: {exc}', file=sys.stderr)
         return 2
     falls = sum(1 for r in rows if r['fell'])
-    print(f'batch_run: {len(rows)} runs, {falls} fell; wrote {out} and {out.with_suffix(".csv")}')
+    unexpected = [
+        f'{r["scenario"]} {r["controller"]}' for r in rows if r['fell'] != r['expect_fall']
+    ]
+    print(
+        f'batch_run: {len(rows)} runs, {falls} fell, {len(unexpected)} not as their scenario '
+        f'expects{": " + ", ".join(unexpected) if unexpected else ""}; wrote {out} and '
+        f'{out.with_suffix(".csv")}'
+    )
     return 0
 
 

@@ -40,8 +40,8 @@ from fuzzypi_sim.errors import SimError
 from fuzzypi_experiments.params import resolve_path
 
 PACKAGE = 'fuzzypi_experiments'  # whose share holds config/ where installed
-TOP_KEYS = {'name', 'description', 'duration', 'metric_window', 'seed', 'trajectory', 'payload',
-            'realism'}  # fmt: skip
+TOP_KEYS = {'name', 'description', 'duration', 'metric_window', 'seed', 'expect_fall',
+            'trajectory', 'payload', 'realism'}  # fmt: skip
 PAYLOAD_KEYS = {'mass': 'payload_mass', 'offset': 'payload_offset', 'radius': 'payload_radius',
                 'pickup_time': 'payload_pickup_time'}  # fmt: skip
 
@@ -100,6 +100,7 @@ class Scenario:
     waypoints: tuple[tuple[float, tuple[float, float, float]], ...]  # (time [s], offset [m])
     sim: Mapping[str, Any] = field(default_factory=dict)  # sim_node parameter overrides
     trajectory_text: str | None = None  # the trajectory document as read (file), else None
+    expect_fall: bool = False  # the scenario is meant to make the robot fall
 
     @property
     def trajectory_document(self) -> str:
@@ -170,6 +171,9 @@ def load_scenario(path: str | Path, kinematics: Any | None = None) -> Scenario:
     seed = doc.get('seed', 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ScenarioError(f'{where}: seed: expected a whole number >= 0, got {seed!r}')
+    expect_fall = doc.get('expect_fall', False)
+    if not isinstance(expect_fall, bool):
+        raise ScenarioError(f'{where}: expect_fall: expected true or false, got {expect_fall!r}')
 
     sim: dict[str, Any] = {'noise_seed': seed}
     payload = doc.get('payload', {}) or {}
@@ -202,6 +206,7 @@ def load_scenario(path: str | Path, kinematics: Any | None = None) -> Scenario:
         waypoints=waypoints,
         sim=sim,
         trajectory_text=text,
+        expect_fall=expect_fall,
     )
 
 
