@@ -24,6 +24,9 @@ bag_record:
       # on the estimated torso state (sim_node torso_state: estimator).
       - /truth/torso/pose:geometry_msgs/msg/PoseStamped
       - /truth/torso/angular_momentum:geometry_msgs/msg/Vector3Stamped
+      # sim_node's balance read-out: the centre of pressure and the support polygon.
+      - /support/cop:geometry_msgs/msg/PointStamped
+      - /support/polygon:geometry_msgs/msg/PolygonStamped
       # Latched once per node at start (and after a parameter change): what it runs with, the
       # files it read included; replay_check recomputes a run from these.
       - /ik_node/effective_parameters:std_msgs/msg/String:transient_local
