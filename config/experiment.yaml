@@ -52,3 +52,11 @@ record_topics:
   - /arm_controller/commands
   - /ik_node/effective_parameters        # latched: what each controller node ran with,
   - /fuzzy_pi_node/effective_parameters  # read by replay_check
+
+# bag_record parameters of every run (-p bag_record:<key>:=<value>).
+recorder:
+  # Also write what Foxglove draws into each bag, derived by the recorder from the recorded
+  # state (fuzzypi_viz: /tf and /tf_static of every link, /robot_description, /viz/markers of the
+  # desired and measured end-effector and the payload, /viz/ee_path, /viz/torso_pitch); nothing
+  # more is published over DDS. Open a bag with config/foxglove_layout.json (README).
+  scene: true

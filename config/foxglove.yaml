@@ -24,8 +24,18 @@ foxglove_bridge:
     # Sim time: messages are logged at the last /clock and the server sends it as its time, so a
     # live view and a bag share one time axis (the layout's plots use it).
     use_sim_time: true
-    # Forward every topic of the graph except these (the scene's topics are derived, not
-    # forwarded). Topics whose type is not installed here are skipped (logged once).
+    # Subscribed and advertised from the start, before any client connects: the scene's inputs
+    # and what config/foxglove_layout.json plots, so a live view has them from step 0 (and
+    # foxglove-sdk's race of a channel made while a client is connected never hits them).
+    topic_types:
+      - /joint_states:sensor_msgs/msg/JointState
+      - /torso/pose:geometry_msgs/msg/PoseStamped
+      - /torso/angular_momentum:geometry_msgs/msg/Vector3Stamped
+      - /ee/pose:geometry_msgs/msg/PoseStamped
+      - /ee/target:geometry_msgs/msg/PointStamped
+      - /fuzzy_pi/state:fuzzypi_msgs/msg/FuzzyPIState
+    # Every other topic of the graph is found as it appears and forwarded, except these (the
+    # scene's topics are derived here, never forwarded). Types not installed here are skipped.
     exclude_topics: ['/rosout', '/parameter_events']
     # Poll the graph for new topics this often [s].
     discovery_period: 0.5

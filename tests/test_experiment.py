@@ -76,6 +76,13 @@ def test_every_run_is_recorded_with_no_message_lost(short_experiment):
         ) | {  # latched, once per controller node (no parameter changed during the run)
             '/ik_node/effective_parameters': 1,
             '/fuzzy_pi_node/effective_parameters': 1,
+        } | {  # what Foxglove draws, derived by the recorder (experiment.yaml recorder: scene)
+            '/tf': STEPS + 1,
+            '/viz/markers': STEPS + 1,
+            '/viz/torso_pitch': STEPS + 1,
+            '/viz/ee_path': STEPS // 25 + 1,  # every 0.1 s (config/foxglove.yaml)
+            '/tf_static': 1,
+            '/robot_description': 1,
         }, run
         sim_log = (bag / 'logs' / 'sim.log').read_text()
         # every state answered once, the last one included

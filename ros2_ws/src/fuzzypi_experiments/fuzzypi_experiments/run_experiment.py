@@ -10,6 +10,13 @@ estimator`` and estimator_node in the graph), to ``bags/<condition>_<controller>
 
     run_experiment [--only <run>]... [--no-estimator] [--no-analysis]
         [--experiment config/experiment.yaml] [--bags bags] [--results results] [--duration S]
+        [--view [--view-port PORT]]
+
+``--view`` also starts ``foxglove_bridge`` (package fuzzypi_viz) beside each run's graph: the live
+run over the Foxglove WebSocket protocol on ws://127.0.0.1:8765 (``config/foxglove.yaml``; the
+port: ``--view-port``), shown by ``config/foxglove_layout.json`` as a recorded bag is. A
+``recorder:`` section with ``scene: true`` makes the recorder write the same derived topics
+(``/tf``, ``/robot_description``, markers) into each bag.
 
 Ctrl-C (or SIGTERM), or any node dying, stops the whole graph (SIGINT, then SIGTERM, then SIGKILL,
 recorder last: :mod:`fuzzypi_experiments.supervisor`), leaves no process behind and keeps what was
@@ -38,7 +45,7 @@ import sys
 import threading
 import time
 from collections.abc import MutableMapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from types import FrameType
 
@@ -61,6 +68,9 @@ POLL = 0.5  # wall s between two looks at the graph
 PROGRESS = re.compile(rb'sim_time=([0-9.]*)')
 RECORDER = 'recorder'
 SIM = 'sim'
+VIEW = 'view'
+# The files of the scene (fuzzypi_viz): the robot, the sim's payload, the scene's own settings.
+SCENE_FILES = ('config/robot.yaml', 'config/sim.yaml', 'config/foxglove.yaml')
 
 
 class ExperimentError(RuntimeError):
@@ -77,6 +87,8 @@ class Experiment:
     record_topics: tuple[str, ...]
     recorder_parameters: tuple[tuple[str, str], ...] = ()  # bag_record overrides (`recorder:`)
     estimator_topics: tuple[str, ...] = ()  # recorded besides record_topics in estimated runs
+    view: bool = False  # --view: foxglove_bridge beside each run
+    view_port: int | None = None  # its port (None: config/foxglove.yaml's)
 
 
 @dataclass(frozen=True)
@@ -126,12 +138,18 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
     topics = experiment.record_topics
     if estimated and topics:
         topics += tuple(t for t in experiment.estimator_topics if t not in topics)
-    recorder = ['--ros-args', '--params-file', 'config/bag.yaml']
+    scene_files = [a for f in SCENE_FILES for a in ('--params-file', f)]
+    # The scene's files go first: rcl lets a node's section override '/**' only when the '/**'
+    # section came first, so the run's payload_mass below wins over sim.yaml's.
+    scene = dict(experiment.recorder_parameters).get('scene', '').lower() == 'true'
+    recorder = ['--ros-args', *(scene_files if scene else []), '--params-file', 'config/bag.yaml']
     recorder += ['-p', f'bag_record:output:={run.bag}']
     if topics:
         recorder += ['-p', f'bag_record:topics:=[{",".join(topics)}]']
     for key, value in experiment.recorder_parameters:
         recorder += ['-p', f'bag_record:{key}:={value}']
+    if scene:
+        recorder += ['-p', f'bag_record:payload_mass:={run.case.payload_mass}']
     controller = ['--ros-args', '--params-file', 'config/robot.yaml']
     controller += ['--params-file', 'config/fuzzy_pi.yaml']
     for key, value in run.case.controller_parameters:
@@ -139,7 +157,9 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
     sim = ['--ros-args', '--params-file', 'config/robot.yaml', '--params-file', 'config/sim.yaml']
     sim += ['-p', f'sim_node:payload_mass:={run.case.payload_mass}']
     sim += ['-p', f'sim_node:stop_after:={experiment.duration}']
-    sim += ['-p', 'sim_node:lockstep_min_subscribers:=2']
+    # the controller side and the recorder; with --view the bridge too, so it shows step 0 and
+    # never stands in for a recorder that has not matched yet
+    sim += ['-p', f'sim_node:lockstep_min_subscribers:={3 if experiment.view else 2}']
     ik = ['--ros-args', '--params-file', 'config/robot.yaml', '--params-file', 'config/ik.yaml']
     nodes = [
         (RECORDER, 'fuzzypi_bag', 'bag_record', recorder),
@@ -152,6 +172,12 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
         estimator += ['--params-file', 'config/estimator.yaml']
         estimator += ['-p', f'estimator_node:payload_mass:={run.case.payload_mass}']
         nodes.append(('estimator', 'fuzzypi_control', 'estimator_node', estimator))
+    if experiment.view:
+        view = ['--ros-args', *scene_files]
+        view += ['-p', f'foxglove_bridge:payload_mass:={run.case.payload_mass}']
+        if experiment.view_port is not None:
+            view += ['-p', f'foxglove_bridge:port:={experiment.view_port}']
+        nodes.append((VIEW, 'fuzzypi_viz', 'foxglove_bridge', view))
     return [*nodes, (SIM, 'fuzzypi_sim', 'sim_node', sim)]
 
 
@@ -279,6 +305,14 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument(
         '--duration', metavar='S', help="s of sim time per run (default: the experiment's)"
     )
+    parser.add_argument(
+        '--view',
+        action='store_true',
+        help='watch each run live: foxglove_bridge on ws://127.0.0.1:8765 (config/foxglove.yaml)',
+    )
+    parser.add_argument(
+        '--view-port', type=int, metavar='PORT', help="the bridge's port (with --view)"
+    )
     args = parser.parse_args(argv)
     for key in ('experiment', 'bags', 'results'):  # the caller's paths, made absolute here
         setattr(args, key, getattr(args, key).resolve())
@@ -304,6 +338,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             flush=True,
         )
         experiment = load_experiment(args.experiment, args.duration, args.estimator)
+        if args.view_port is not None and not 0 < args.view_port < 65536:
+            raise ExperimentError(f'--view-port must be 1..65535, got {args.view_port}')
+        experiment = replace(experiment, view=args.view, view_port=args.view_port)
         try:
             stall_timeout = float(os.environ.get(STALL_VARIABLE, '60'))
         except ValueError:

@@ -21,8 +21,14 @@ share one time axis; without it, at the wall clock.
 
 A late client still gets the latched messages (the description, the static transforms, any
 transient-local topic of the graph): they are sent again when a client subscribes to them.
-Topics whose type is not installed here are skipped (logged once). Exit code 2 for a
-configuration it cannot use (a parameter, an address or port it cannot listen on), 0 on Ctrl-C.
+Topics whose type is not installed here are skipped (logged once). The topics of
+``topic_types`` (the scene's inputs and what the layout plots) are subscribed and their channels
+made before the server starts: foxglove-sdk 0.30 can advertise a channel made while a client is
+connected before it accepts a subscription to it (the client gets "Unknown channel ID"; 1 of 40
+channels made just after a client connected, measured once here), so those never are.
+
+Exit code 2 for a configuration it cannot use (a parameter, an address or port it cannot listen
+on), 0 on Ctrl-C.
 """
 
 from __future__ import annotations
@@ -34,11 +40,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import foxglove
-from foxglove.websocket import Capability
-from fuzzypi_bag.errors import DefinitionError
+from foxglove.websocket import Capability, ServerListener
+from fuzzypi_bag.errors import BagError, DefinitionError
 from fuzzypi_bag.msgdefs import complete_definition
 from fuzzypi_bag.qos import subscription_qos
-from fuzzypi_bag.topics import CLOCK_TOPIC, is_hidden, message_class
+from fuzzypi_bag.topics import CLOCK_TOPIC, is_hidden, message_class, parse_topic_types
 from fuzzypi_common.parameters import RobotParameters, declare, param, parse
 from fuzzypi_common.stamps import to_ns
 from fuzzypi_control.executor import run_node
@@ -61,6 +67,9 @@ class BridgeParameters:
 
     address: str = param('127.0.0.1', 'IP address the WebSocket server listens on (loopback)')
     port: int = param(8765, 'TCP port of the WebSocket server (0: any free port)', minimum=0)
+    topic_types: tuple[str, ...] = param(
+        (), 'topics forwarded from the start, as /topic:pkg/msg/Type[:transient_local]'
+    )
     exclude_topics: tuple[str, ...] = param(
         ('/rosout', '/parameter_events'), 'topics never forwarded'
     )
@@ -83,7 +92,7 @@ def is_loopback(address: str) -> bool:
     return ipaddress.ip_address(address).is_loopback
 
 
-class _Subscribed:
+class _Subscribed(ServerListener):
     """What the server's listener saw: the topics clients subscribed to (its thread, not ours)."""
 
     def __init__(self) -> None:
@@ -111,6 +120,22 @@ class BridgeNode(Node):
         self.skipped: set[str] = set(DERIVED)  # derived here: a graph topic of that name is not
         self.subscribed = _Subscribed()
         p = self.params
+        # Every channel known now is made before the server starts (see the module docstring).
+        if self.scene is not None:
+            for topic in DERIVED.values():
+                self._channel(topic.name, topic.msgtype, definition(topic.msgtype))
+            for out in self.scene.static(0):
+                self._log(out.topic, out.data, latched=True)
+        if self.sim_time:
+            self._channel(
+                CLOCK_TOPIC, 'rosgraph_msgs/msg/Clock', definition('rosgraph_msgs/msg/Clock')
+            )
+            # Best effort, like rclpy's own time source: any /clock publisher matches.
+            qos = QoSProfile(depth=p.queue_depth, reliability=ReliabilityPolicy.BEST_EFFORT)
+            self.subs[CLOCK_TOPIC] = self.create_subscription(
+                ClockMsg, CLOCK_TOPIC, self._on_clock, qos, raw=True
+            )
+        self._subscribe_ahead()
         try:
             self.server = foxglove.start_server(
                 name='fuzzypi',
@@ -123,17 +148,6 @@ class BridgeNode(Node):
             raise VizConfigError(
                 f'address/port: cannot listen on {p.address}:{p.port}: {exc}'
             ) from None
-        if self.scene is not None:
-            for topic in DERIVED.values():
-                self._channel(topic.name, topic.msgtype, definition(topic.msgtype))
-            for out in self.scene.static(0):
-                self._log(out.topic, out.data, latched=True)
-        if self.sim_time:
-            # Best effort, like rclpy's own time source: any /clock publisher matches.
-            qos = QoSProfile(depth=p.queue_depth, reliability=ReliabilityPolicy.BEST_EFFORT)
-            self.subs[CLOCK_TOPIC] = self.create_subscription(
-                ClockMsg, CLOCK_TOPIC, self._on_clock, qos, raw=True
-            )
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p.discovery_period, self.discover, clock=steady)
         self.create_timer(RESEND_PERIOD, self._resend, clock=steady)
@@ -162,6 +176,29 @@ class BridgeNode(Node):
         self.channels[topic].log(data, log_time=now)
         if latched:
             self.latched[topic] = (data, now)
+
+    def _subscribe_ahead(self) -> None:
+        """``topic_types``: subscribed before any publisher exists (reliable; transient local for
+        a latched topic), so the view shows the first step."""
+        try:
+            declared = parse_topic_types(list(self.params.topic_types))
+            classes = {t: message_class(d.msgtype) for t, d in declared.items()}
+            schemas = {t: complete_definition(d.msgtype) for t, d in declared.items()}
+        except BagError as exc:
+            raise VizConfigError(f'topic_types: {exc}') from None
+        for topic, (msgtype, latched) in declared.items():
+            if topic in self.skipped or topic in self.params.exclude_topics or topic == CLOCK_TOPIC:
+                continue
+            durability = DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE
+            qos = QoSProfile(
+                depth=self.params.queue_depth,
+                reliability=ReliabilityPolicy.RELIABLE,
+                durability=durability,
+            )
+            self._channel(topic, msgtype, schemas[topic])
+            self.subs[topic] = self.create_subscription(
+                classes[topic], topic, self._forward(topic, latched), qos, raw=True
+            )
 
     def discover(self) -> None:
         """Subscribe to every topic with a publisher that is not forwarded yet."""
@@ -208,14 +245,7 @@ class BridgeNode(Node):
     def _on_clock(self, data: bytes) -> None:
         self.sim_ns = to_ns(deserialize_message(data, ClockMsg).clock)
         self.server.broadcast_time(self.sim_ns)
-        channel = self.channels.get(CLOCK_TOPIC)
-        if channel is None:
-            channel = self._channel(
-                CLOCK_TOPIC,
-                'rosgraph_msgs/msg/Clock',
-                complete_definition('rosgraph_msgs/msg/Clock'),
-            )
-        channel.log(data, log_time=self.sim_ns)
+        self.channels[CLOCK_TOPIC].log(data, log_time=self.sim_ns)
 
     def _resend(self) -> None:
         """Send the latched messages again to clients that subscribed since the last look."""
