@@ -132,3 +132,12 @@ def test_disable_holds_the_hand_and_enable_resumes_without_a_jump():
     assert tau[751] > tau[750] > tau[500] - 1e-9 and tau[-1] == pytest.approx(
         tau[500] + 1.0, abs=0.01
     )
+
+
+def test_a_clock_back_at_zero_or_far_back_is_a_restart_a_late_step_is_not():
+    from fuzzypi_control.control_step import clock_restarted
+
+    assert clock_restarted(0, 400_000_000)  # a restarted driver: step 0 again
+    assert clock_restarted(3_000_000_000, 5_000_000_000)  # far back
+    assert not clock_restarted(10 * 4_000_000, 39 * 4_000_000)  # a late step: refused as old
+    assert not clock_restarted(0, 0) and not clock_restarted(0, None)  # a resend of step 0

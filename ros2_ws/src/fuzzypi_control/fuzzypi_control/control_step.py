@@ -36,6 +36,17 @@ from fuzzypi_control.ik import IKResult, IKSolver
 from fuzzypi_control.kinematics import ArmKinematics, matrix_from_pose
 
 KEEP_STAMPS = 20  # joint states / torso poses kept for pairing by stamp
+# A stamp back at 0 (where every driver's clock starts), or this much older than the newest, is
+# not a late message (those are a few steps late) but a driver whose clock started again (a
+# restarted simulator): both cores then start over instead of refusing every step as old.
+CLOCK_RESTART_NS = 1_000_000_000
+
+
+def clock_restarted(stamp: int, newest: int | None) -> bool:
+    """Whether ``stamp`` after ``newest`` [ns] means the driver's clock started again."""
+    return (
+        newest is not None and stamp < newest and (stamp == 0 or newest - stamp > CLOCK_RESTART_NS)
+    )
 
 
 def end_effector_pose(kinematics: ArmKinematics, q: np.ndarray, T_world_torso: np.ndarray):
@@ -110,12 +121,15 @@ class IKStep:
     _awaiting_pose: set[int] = field(default_factory=set)  # states whose /ee/pose is not out yet
     _last_state_stamp: int = -1
     _last_cmd_stamp: int = -1
+    warnings: list[str] = field(default_factory=list)  # for the node's log, since it looked
 
     def joint_state(
         self, stamp: int, names: Sequence[str], positions: Sequence[float]
     ) -> np.ndarray | None:
         """A joint state; the world end-effector pose (4x4) once its torso pose is in too.
         Raises ``RejectedInputError`` (counted) for an input it refuses."""
+        if clock_restarted(stamp, self._last_state_stamp):
+            self._restart(stamp)
         try:
             if stamp < self._last_state_stamp:
                 raise RejectedInputError('out-of-order joint state')
@@ -172,6 +186,19 @@ class IKStep:
         qdot, limited = self._emit(result.qdot)
         return Answer(qdot, result, None, limited)
 
+    def _restart(self, stamp: int) -> None:
+        """The driver's clock started again: forget the old run's steps (the last command stays,
+        so the acceleration limits still hold across the restart)."""
+        self.warnings.append(
+            f"joint state at {stamp} ns after {self._last_state_stamp} ns: the driver's clock "
+            f'started again; starting over'
+        )
+        for store in (self._states, self._poses):
+            for old in [k for k in store if k > stamp]:
+                del store[old]
+        self._awaiting_pose = {k for k in self._awaiting_pose if k <= stamp}
+        self._last_state_stamp = self._last_cmd_stamp = -1
+
     def halt_step(self) -> list[float]:
         """One control period of ramping the arm to rest within the acceleration limits (a
         command stream that stopped): the velocities to emit now; zeros once at rest."""
@@ -226,6 +253,8 @@ class ControllerStep:
         return self._arrive(stamp, tuple(vector), self._momenta)
 
     def _arrive(self, ns: int, value: Any, store: dict) -> ControlOutput | None:
+        if clock_restarted(ns, self._last_ns):
+            self._restart(ns)
         if self._last_ns is not None and ns < self._last_ns:
             self.unpaired += 1
             self.warnings.append(
@@ -239,6 +268,18 @@ class ControllerStep:
             out = self._step(ns, self._poses.pop(ns), self._momenta.pop(ns))
         self._drop_stale()
         return out
+
+    def _restart(self, ns: int) -> None:
+        """The driver's clock started again: the trajectory starts over from where the hand is."""
+        self.warnings.append(
+            f"input at {ns} ns after step {self._last_ns} ns: the driver's clock started "
+            f'again; the trajectory starts over'
+        )
+        for store in (self._poses, self._momenta):
+            for old in [k for k in store if k > ns]:
+                del store[old]
+        self.controller.reset()
+        self._last_ns = None
 
     def _drop_stale(self) -> None:
         for store in (self._poses, self._momenta):

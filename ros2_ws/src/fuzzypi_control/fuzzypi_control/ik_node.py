@@ -158,6 +158,9 @@ class IKNode(Node):
         self._pub_cmd.publish(command_message(answer.qdot))
 
     def _publish_ee_pose(self, stamp: int, T) -> None:
+        for warning in self.core.warnings:
+            self.get_logger().warning(warning)
+        self.core.warnings.clear()
         if T is not None:
             self._pub_pose.publish(ee_pose_message(stamp, T, self.core.world_frame))
 

@@ -1,0 +1,96 @@
+"""Faults the graph survives, over DDS between the real node processes (README: "Faults")."""
+
+from __future__ import annotations
+
+import threading
+
+import pytest
+import rclpy
+from fuzzypi_msgs.msg import FuzzyPIState
+from graph import CONFIG, NodeProcess, wait_until
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Float64MultiArray
+
+pytestmark = [pytest.mark.graph, pytest.mark.timeout(300)]
+QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+STOP_AFTER = 0.4  # s of sim time per sim run: 101 steps
+
+
+def params(*own: str) -> list[str]:
+    args = ['--ros-args', '--params-file', str(CONFIG / 'robot.yaml')]
+    for name in own:
+        args += ['--params-file', str(CONFIG / name)]
+    return args
+
+
+class Listener:
+    """The test's view of the graph: every command and controller state, in arrival order."""
+
+    def __init__(self) -> None:
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('fault_listener', context=self.context)
+        self.commands: list[list[float]] = []
+        self.states: list[FuzzyPIState] = []
+        self.node.create_subscription(
+            Float64MultiArray, '/arm_controller/commands',
+            lambda m: self.commands.append(list(m.data)), QOS,
+        )  # fmt: skip
+        self.node.create_subscription(FuzzyPIState, '/fuzzy_pi/state', self.states.append, QOS)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._stop = False
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        self._stop = True
+        self._thread.join(5.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def run_sim(payload: float = 5.0) -> int:
+    sim_args = [
+        *params('sim.yaml'),
+        *('-p', f'sim_node:stop_after:={STOP_AFTER}', '-p', f'sim_node:payload_mass:={payload}'),
+    ]
+    with NodeProcess('fuzzypi_sim', 'sim_node', sim_args) as sim:
+        wait_until(lambda: not sim.alive(), 120.0, 'the sim to finish its run')
+        assert sim.proc.returncode == 0, sim.output()
+        assert 'unexpected=0' in sim.output()
+        return sim.proc.returncode
+
+
+def test_a_restarted_sim_with_its_clock_from_zero_is_followed_again():
+    """The controller and the IK resynchronise to a driver whose clock starts again from zero
+    (a restarted simulator) instead of refusing every step as old: the second run is the
+    first one again, command for command."""
+    listener = Listener()
+    try:
+        with (
+            NodeProcess('fuzzypi_control', 'ik_node', params('ik.yaml')) as ik,
+            NodeProcess('fuzzypi_control', 'fuzzy_pi_node', params('fuzzy_pi.yaml')) as ctl,
+        ):
+            steps = round(STOP_AFTER / 0.004) + 1
+            run_sim()
+            wait_until(lambda: len(listener.commands) >= steps, 20.0, 'the first run answered')
+            first = list(listener.commands)
+            run_sim()  # a new process: its /clock starts at 0 again
+            wait_until(lambda: len(listener.commands) >= 2 * steps, 20.0, 'the second run')
+            assert ik.alive() and ctl.alive()
+            ik_log, ctl_log = ik.output(), ctl.output()
+    finally:
+        listener.close()
+    assert len(first) == steps and listener.commands[steps:] == first
+    stamps = [s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in listener.states]
+    assert stamps[:steps] == stamps[steps:] == [k * 4_000_000 for k in range(steps)]
+    assert "the driver's clock started again" in ik_log
+    assert "the driver's clock started again; the trajectory starts over" in ctl_log
+    assert listener.states[-1].rejected_inputs == 0  # nothing refused as old
