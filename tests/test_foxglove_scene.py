@@ -21,6 +21,7 @@ from fuzzypi_viz.scene import (
     JOINT_STATES,
     TORSO_POSE,
     Scene,
+    TFEncoder,
     definition,
     type_hash,
     type_store,
@@ -165,6 +166,45 @@ def test_the_arm_chain_matches_the_projects_forward_kinematics(tree):
             [q[n] for n in robot['arm_joints']], matrix_from_pose(position, quaternion)
         )
         assert np.abs(poses[robot['ee_link']] - T).max() < 1e-9
+
+
+def rosbags_tf_message(frames, stamp_ns: int) -> bytes:
+    """The same TFMessage built and serialized by rosbags, the reference CDR."""
+    store = type_store()
+    T = store.types
+    sec, nanosec = divmod(stamp_ns, 10**9)
+    transforms = [
+        T['geometry_msgs/msg/TransformStamped'](
+            header=T['std_msgs/msg/Header'](
+                stamp=T['builtin_interfaces/msg/Time'](sec=sec, nanosec=nanosec), frame_id=parent
+            ),
+            child_frame_id=child,
+            transform=T['geometry_msgs/msg/Transform'](
+                translation=T['geometry_msgs/msg/Vector3'](x=t[0], y=t[1], z=t[2]),
+                rotation=T['geometry_msgs/msg/Quaternion'](x=r[0], y=r[1], z=r[2], w=r[3]),
+            ),
+        )
+        for parent, child, t, r in zip(
+            frames.parents, frames.children, frames.translations, frames.rotations, strict=True
+        )
+    ]
+    message = T['tf2_msgs/msg/TFMessage'](transforms=transforms)
+    return bytes(store.serialize_cdr(message, 'tf2_msgs/msg/TFMessage'))
+
+
+def test_the_tf_encoder_writes_rosbags_bytes_bit_for_bit(tree):
+    odd = FrameTree.from_urdf_text(ODD_URDF, world_frame='map', base_link='c')
+    rng = np.random.default_rng(11)
+    for frame_tree in (tree, odd):  # frame names of many lengths: every alignment
+        names = [j.name for j in frame_tree.movable]
+        frames = frame_tree.frames(names, np.zeros(len(names)), (0, 0, 1), (0, 0, 0, 1))
+        encoder = TFEncoder(frames.parents, frames.children)
+        for _ in range(50):
+            q = rng.uniform(-3.0, 3.0, len(names))
+            frames = frame_tree.frames(names, q, *random_pose(rng))
+            stamp = int(rng.integers(0, 2**40))
+            ours = encoder.encode(frames.translations, frames.rotations, stamp)
+            assert ours == rosbags_tf_message(frames, stamp)
 
 
 def test_a_joint_missing_from_the_state_leaves_its_subtree_out(tree):

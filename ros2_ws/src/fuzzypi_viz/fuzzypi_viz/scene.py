@@ -24,14 +24,18 @@ over DDS, which keeps the lockstep graph's per-step traffic as it was, and no pa
 where a system ROS 2 is sourced. A bag stays readable by rosbag2, rosbags and Foxglove alike.
 
 Messages are built from rosbags' Jazzy types (kept between steps, only their numbers change) and
-serialized by its CDR serializer; their schemas are the installed ``.msg`` files where the type
-is installed (as the recorder writes every other topic), else rosbags' Jazzy definition. A
-message the scene cannot use (undecodable, non-finite, a zero quaternion) is counted by reason in
-:attr:`Scene.rejected` and nothing is derived from it.
+serialized by its CDR serializer, except ``/tf``, the big one of every step: its frames are the
+same at every step, so :class:`TFEncoder` writes its numbers into a fixed CDR layout, the bytes
+rosbags writes (tested bit for bit), in a fraction of the time (``make bench``: bench_scene).
+The schemas are the installed ``.msg`` files where the type is installed (as the recorder writes
+every other topic), else rosbags' Jazzy definition. A message the scene cannot use
+(undecodable, non-finite, a zero quaternion) is counted by reason in :attr:`Scene.rejected` and
+nothing is derived from it.
 """
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
@@ -146,6 +150,55 @@ def serialize(message: Any, msgtype: str) -> bytes:
     return bytes(type_store().serialize_cdr(message, msgtype))
 
 
+class TFEncoder:
+    """CDR of a ``tf2_msgs/msg/TFMessage`` whose transforms always join the same frames.
+
+    The layout (XCDR1 little endian, as ROS 2 writes it: a 4-byte encapsulation header, then
+    every primitive aligned to its size from the end of that header) is fixed by the frame
+    names, so it is laid out once; each step writes the stamp and the 7 numbers of every
+    transform into their places.
+    """
+
+    def __init__(self, parents: tuple[str, ...], children: tuple[str, ...]) -> None:
+        out = bytearray(b'\x00\x01\x00\x00')  # CDR_LE, no options
+        stamps, values = [], []
+
+        def align(n: int) -> None:
+            out.extend(b'\x00' * (-(len(out) - 4) % n))
+
+        def string(text: str) -> None:
+            data = text.encode() + b'\x00'
+            align(4)
+            out.extend(struct.pack('<I', len(data)) + data)
+
+        align(4)
+        out.extend(struct.pack('<I', len(parents)))
+        for parent, child in zip(parents, children, strict=True):
+            align(4)
+            stamps.append(len(out))
+            out.extend(bytes(8))  # builtin_interfaces/Time: int32 sec, uint32 nanosec
+            string(parent)  # header.frame_id
+            string(child)  # child_frame_id
+            align(8)
+            values.append(len(out))
+            out.extend(bytes(56))  # translation x, y, z; rotation x, y, z, w (float64)
+        self._buffer = out
+        self._bytes = np.frombuffer(out, dtype=np.uint8)
+        self._stamps = np.array(stamps)[:, None] + np.arange(8)
+        self._values = np.array(values)[:, None] + np.arange(56)
+        self._rows = np.empty((len(values), 7), dtype='<f8')
+
+    def encode(self, translations: np.ndarray, rotations: np.ndarray, stamp_ns: int) -> bytes:
+        """The message's bytes with these (n, 3) translations, (n, 4) rotations and stamp."""
+        sec, nanosec = split_ns(stamp_ns)
+        self._rows[:, :3] = translations
+        self._rows[:, 3:] = rotations
+        stamp = np.frombuffer(struct.pack('<iI', sec, nanosec), dtype=np.uint8)
+        self._bytes[self._stamps] = stamp
+        self._bytes[self._values] = self._rows.view(np.uint8)
+        return bytes(self._buffer)
+
+
 class Scene:
     """Derives the scene's topics from the contract's messages; see the module docstring.
 
@@ -170,6 +223,7 @@ class Scene:
         self._states: dict[int, list] = {}  # stamp -> [JointState, PoseStamped]
         self._ee: dict[int, list] = {}  # stamp -> [target PointStamped, pose PoseStamped]
         self._tf_messages: dict[tuple, tuple[Any, Any, list]] = {}
+        self._tf_encoders: dict[tuple, TFEncoder] = {}
         self._next_path_ns: int | None = None
         self._path_period_ns = round(params.path_period * 1e9)
         self._markers, self._marker_stamp, self._ee_markers = self._marker_array()
@@ -226,6 +280,15 @@ class Scene:
             t.x, t.y, t.z = tx, ty, tz
             r.x, r.y, r.z, r.w = rx, ry, rz, rw
         return message
+
+    def _tf_bytes(self, frames: Frames, stamp_ns: int) -> bytes:
+        key = (frames.parents, frames.children)
+        encoder = self._tf_encoders.get(key)
+        if encoder is None:
+            encoder = TFEncoder(*key)
+            if len(self._tf_encoders) < 16:
+                self._tf_encoders[key] = encoder
+        return encoder.encode(frames.translations, frames.rotations, stamp_ns)
 
     def _marker(
         self, ns: str, marker_id: int, kind: int, header: Any, color: tuple, scale: float
@@ -347,7 +410,7 @@ class Scene:
         )
         pitch = self._types['std_msgs/msg/Float64'](data=float(torso_pitch(o.x, o.y, o.z, o.w)))
         return [
-            Derived(TF.name, serialize(self._tf_message(frames, stamp), TF_TYPE), stamp),
+            Derived(TF.name, self._tf_bytes(frames, stamp), stamp),
             Derived(PITCH.name, serialize(pitch, PITCH.msgtype), stamp),
         ]
 
