@@ -4,13 +4,14 @@ SHELL := /bin/bash
 ENV := source scripts/env.sh
 PYTEST_ARGS ?=
 
-.PHONY: help setup test demo bench lint format lock clean reference replay-check
+.PHONY: help setup test demo bench lint format lock clean reference replay-check study
 
 help:
 	@echo "make setup   venv + pinned ROS 2 Jazzy wheels + colcon build (idempotent)"
 	@echo "make test    setup, then the whole test suite (pytest)"
 	@echo "make demo    setup, then the paper's experiment: bags/, results/"
 	@echo "make bench   setup, then every benchmark: one table, results/bench.json"
+	@echo "make study   setup, then the default study: results/study/default/ (README: Studies)"
 	@echo "make lint    ruff check + format check + mypy on the ROS-free cores"
 	@echo "make reference     re-record tests/data/reference_run (a behaviour change on purpose)"
 	@echo "make replay-check  today's code against the committed reference run"
@@ -26,6 +27,13 @@ demo: setup
 
 bench: setup
 	@$(ENV) && python scripts/bench.py
+
+# The default study (config/studies/default.yaml): PI and Fuzzy-PI families tuned with the same
+# budget, judged on held-out scenarios. STUDY_ARGS: e.g. --quick, --scheduler ADDRESS, or
+# --export config/tuned (refresh the committed tuned parameter files the demo's report reads).
+STUDY_ARGS ?=
+study: setup
+	@$(ENV) && scripts/run_node.sh fuzzypi_experiments study config/studies/default.yaml $(STUDY_ARGS)
 
 # The committed reference run (2 s of the 5 kg Fuzzy-PI reach) that replay_check guards: any
 # change of the controller's or the IK's numbers shows here. Re-record it only on purpose.

@@ -43,6 +43,7 @@ setup(
             'replay_check = fuzzypi_experiments.replay:main',
             'graph_composed = fuzzypi_experiments.composed:main',
             'run_experiment = fuzzypi_experiments.run_experiment:main',
+            'study = fuzzypi_experiments.study:main',
         ],
     },
 )
