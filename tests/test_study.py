@@ -100,11 +100,35 @@ def test_knobs_keep_the_rules_consistent_and_spread_2_is_the_paper_file():
     assert pi_params['kp'] == [1.0, 1.0, 3.0] and pi_params['ki'] == [0.5, 0.3, 0.5]
 
 
+def test_pareto_front_and_the_choice_of_several_objectives(tmp_path):
+    points = [(1.0, 5.0), (2.0, 2.0), (3.0, 3.0), (5.0, 1.0), (2.0, 2.0)]
+    assert study.pareto_front(points) == [0, 1, 3, 4]  # (3, 3) is dominated by (2, 2)
+
+    def two_objectives(doc):
+        doc['objectives'] = {
+            'tracking': {'err_x_rms': 100.0, 'err_z_rms': 100.0},
+            'smoothness': {'rms_joint_jerk': 0.05},
+        }
+        doc['select'] = {'tracking': 1.0, 'smoothness': 3.0}
+
+    cfg = study.load_study(_write(tmp_path, two_objectives))
+    assert cfg.multi and type(study._sampler(cfg, 0)).__name__ == 'NSGAIISampler'
+    rows = [{'number': i, 'values': list(v), 'feasible': i != 2} for i, v in enumerate(points)] + [
+        {'number': 9, 'values': [0.1, 0.1], 'feasible': False}
+    ]  # infeasible: never chosen
+    assert study.choose_best(cfg, rows)['number'] == 1  # 2 + 3 * 2 = 8 beats 16 and 8 (later)
+    assert cfg.score({'err_x_rms': 0.01, 'err_z_rms': 0.02, 'rms_joint_jerk': 20.0}) == (
+        pytest.approx(3.0 + 3.0 * 1.0)
+    )
+    with pytest.raises(study.StudyError, match='select'):
+        study.load_study(_write(tmp_path, lambda d: (two_objectives(d), d.pop('select'))))
+
+
 def _write(tmp_path: Path, mutate) -> Path:
     doc = yaml.safe_load(STUDY.read_text())
     mutate(doc)
     path = tmp_path / 'study.yaml'
-    path.write_text(yaml.safe_dump(doc))
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
 
 

@@ -21,6 +21,8 @@ class Case:
     controller_parameters: tuple[tuple[str, object], ...] = ()  # fuzzy_pi_node overrides
     # truth: sim_node publishes /torso/* (the paper's runs); estimator: estimator_node does
     torso_state: str = 'truth'
+    # fuzzy_pi_node parameter files given after config/fuzzy_pi.yaml (a tuned run: tuned_cases)
+    params_files: tuple[str, ...] = ()
 
     @property
     def name(self) -> str:
@@ -44,3 +46,14 @@ def estimated_cases(cases: list[Case], experiment: dict) -> list[Case]:
     config/experiment.yaml's ``estimator.controllers`` lists, named ``<case>_estimated``."""
     wanted = (experiment.get('estimator') or {}).get('controllers') or []
     return [replace(c, torso_state='estimator') for c in cases if c.controller in wanted]
+
+
+def tuned_cases(experiment: dict) -> list[Case]:
+    """The runs of config/experiment.yaml's ``tuned`` controllers, in every condition: each a
+    controller name -> the parameter file a study wrote (fuzzy_pi_node takes it with
+    ``--params-file``), named ``<condition>_<controller>``."""
+    return [
+        Case(condition, float(mass), name, params_files=(str(file),))
+        for condition, mass in experiment['conditions'].items()
+        for name, file in (experiment.get('tuned') or {}).items()
+    ]

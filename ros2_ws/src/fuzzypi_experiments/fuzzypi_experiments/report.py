@@ -71,6 +71,25 @@ in the same bags), over every step:
 @if no_estimate: No run on the estimated torso state was recorded (`run_experiment.sh \
 --no-estimator`, or no `estimator.controllers` in the experiment file).
 
+## The fair baseline: a tuned PI and a tuned Fuzzy-PI
+
+@if tuned_rows: The paper's PI has gains set by hand. `make study` (`config/studies/default.yaml`, \
+README: Studies) tuned a PI and a Fuzzy-PI with the same budget, on other scenarios and a robot \
+with sensor noise, delay and compliant legs; their committed parameter files ({tuned_files}) run \
+here unchanged (`fuzzy_pi_node --params-file`), on the paper's reach without that realism, as \
+the paper's controllers do. Mean abs(desired - measured) from {metric_start:g} s [m]:
+@if tuned_rows:
+@if tuned_rows: | condition, axis | PI (paper) | Fuzzy-PI (paper) | {tuned_columns} |
+@if tuned_rows: | --- | --- | --- |{tuned_rule}
+@each tuned_rows: | {condition}, {AXIS} | {pi:.5f} | {fuzzy:.5f} | {cells} |
+@if tuned_rows:
+@if tuned_counts: - Of the {n_cells} condition-axes, the paper's Fuzzy-PI beats the paper's PI \
+on {paper_better}, the tuned Fuzzy-PI beats the tuned PI on {tuned_better}, and the tuned PI \
+beats the paper's Fuzzy-PI on {tuned_pi_beats_paper_fuzzy}.
+@if tuned_counts: - {tuned_conclusion}
+@if no_tuned: No run of a tuned controller was recorded (no `tuned` in the experiment file, or \
+`run_experiment.sh --no-tuned`).
+
 ## Runs
 
 | run | steps | duration [s] | saturated steps | max abs H_y [N m s] | max abs torso pitch [deg] |
@@ -133,6 +152,7 @@ appears to be, which is one reason our deviations are smaller.
 """
 
 _DIRECTIVE = re.compile(r'@(each|if) (\w+): ?(.*)$')
+TUNED_PI, TUNED_FUZZY_PI = 'tuned_pi', 'tuned_fuzzy_pi'  # experiment.yaml's tuned: names
 DROP_WINDOW = 25  # control steps (0.1 s at 4 ms) over which the largest Kp_z drop is sought
 ESTIMATE_GOAL = 5.0  # % by which Table 2 on the estimate may differ from Table 2 on the truth
 
@@ -324,6 +344,7 @@ def report_values(
     worst_rms = max(
         (max(a['momentum_rms_percent']) for a in estimate['accuracy'].values()), default=0
     )
+    tuned_values = _tuned_values(ours, table.get('tuned') or {}, conditions)
     first = next(iter(runs.values()))
     window_steps = sum(int((r.t >= metric_start - 1e-9).sum()) for r in runs.values())
     return {
@@ -383,6 +404,7 @@ def report_values(
         else f'beyond the {ESTIMATE_GOAL:g} % goal. The estimate differs from the truth by up '
         f'to {worst_rms:.1f} % of the momentum range (RMS, table below), and the fuzzy rules turn '
         f'that difference into different Kp/Ki, which move the arm differently from then on.',
+        **tuned_values,
         'accuracy_rows': [
             {
                 **a,
@@ -393,6 +415,72 @@ def report_values(
             for name, a in estimate['accuracy'].items()
         ],
     }
+
+
+def _tuned_values(ours: dict, tuned: dict, conditions: list[str]) -> dict:
+    """The fair-baseline section's fields: the tuned runs beside the paper's, counts of who beats
+    whom per condition and axis, and the conclusion they give."""
+    found = tuned.get('ours') or {}
+    names = list(dict.fromkeys(k for c in conditions for k in found.get(c, {})))
+    cells = [(c, a) for c in conditions for a in AXES if c in found]
+    rows = [
+        {
+            'condition': c,
+            'AXIS': a.upper(),
+            'pi': ours[c][PI][a],
+            'fuzzy': ours[c][FUZZY_PI][a],
+            'cells': ' | '.join(f'{found[c][k][a]:.5f}' if k in found[c] else '-' for k in names),
+        }
+        for c, a in cells
+    ]
+    values = {
+        'tuned_rows': rows,
+        'no_tuned': not rows,
+        'tuned_columns': ' | '.join(f'{k} (tuned)' for k in names),
+        'tuned_rule': ' --- |' * len(names),
+        'tuned_files': ', '.join(f'`{f}`' for f in (tuned.get('files') or {}).values()),
+        'tuned_counts': False,
+    }
+    both = [(c, a) for c, a in cells if {TUNED_PI, TUNED_FUZZY_PI} <= set(found[c])]
+    if not both:
+        return values
+    wins = [(c, a) for c, a in both if found[c][TUNED_FUZZY_PI][a] < found[c][TUNED_PI][a]]
+    losses = [(c, a) for c, a in both if (c, a) not in wins]
+    paper_better = sum(1 for c, a in both if ours[c][FUZZY_PI][a] < ours[c][PI][a])
+    beats = sum(1 for c, a in both if found[c][TUNED_PI][a] < ours[c][FUZZY_PI][a])
+
+    def named(pairs: list) -> str:
+        return ', '.join(f'{c} {a.upper()}' for c, a in pairs)
+
+    if not losses:
+        conclusion = (
+            "The paper's conclusion stands against the fair baseline: the tuned Fuzzy-PI beats "
+            'the tuned PI on every condition and axis.'
+        )
+    elif not wins:
+        conclusion = (
+            "Against the fair baseline the paper's conclusion is reversed: the tuned PI is at "
+            'least as good as the tuned Fuzzy-PI on every condition and axis.'
+        )
+    else:
+        conclusion = (
+            "Against the fair baseline the paper's conclusion holds only in part: the tuned "
+            f'Fuzzy-PI beats the tuned PI on {named(wins)}, not on {named(losses)}.'
+        )
+    if beats:
+        conclusion += (
+            f" A tuned PI alone already beats the paper's Fuzzy-PI on {beats} of {len(both)}, "
+            'so part of what the paper credits to the fuzzy scheduling is tuning.'
+        )
+    values.update(
+        tuned_counts=True,
+        n_cells=len(both),
+        paper_better=paper_better,
+        tuned_better=len(wins),
+        tuned_pi_beats_paper_fuzzy=beats,
+        tuned_conclusion=conclusion,
+    )
+    return values
 
 
 def write_report(

@@ -7,8 +7,11 @@ scripts/run_node.sh (``ros2 run`` where the ros2 CLI exists), record the run to
 reach, then analyse the bags into ``results/`` (``analyze``). The controllers of the file's
 ``estimator`` section run once more on the estimated torso state (sim_node ``torso_state:
 estimator`` and estimator_node in the graph), to ``bags/<condition>_<controller>_estimated/``.
+The file's ``tuned`` controllers (parameter files a study wrote, ``config/tuned/``) run in every
+condition too, ``fuzzy_pi_node --params-file <file>`` after config/fuzzy_pi.yaml, to
+``bags/<condition>_<controller>/``.
 
-    run_experiment [--only <run>]... [--no-estimator] [--no-analysis]
+    run_experiment [--only <run>]... [--no-estimator] [--no-tuned] [--no-analysis]
         [--experiment config/experiment.yaml] [--bags bags] [--results results] [--duration S]
         [--view [--view-port PORT]]
 
@@ -51,7 +54,7 @@ from types import FrameType
 
 import yaml
 
-from fuzzypi_experiments.experiment import Case, estimated_cases, experiment_cases
+from fuzzypi_experiments.experiment import Case, estimated_cases, experiment_cases, tuned_cases
 from fuzzypi_experiments.supervisor import (
     Graph,
     NodeExitedError,
@@ -104,13 +107,17 @@ class Run:
         return self.case.name
 
 
-def load_experiment(file: Path, duration: str | None, estimator: bool = True) -> Experiment:
+def load_experiment(
+    file: Path, duration: str | None, estimator: bool = True, tuned: bool = True
+) -> Experiment:
     if not file.is_file():
         raise ExperimentError(f'no experiment file {file}')
     try:
         cases, doc = experiment_cases(str(file))
         if estimator:
             cases += estimated_cases(cases, doc)
+        if tuned:
+            cases += tuned_cases(doc)
         duration = str(doc['duration']) if duration is None else duration
         topics = doc.get('record_topics') or []
         recorder = dict(doc.get('recorder') or {})
@@ -152,6 +159,8 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
         recorder += ['-p', f'bag_record:payload_mass:={run.case.payload_mass}']
     controller = ['--ros-args', '--params-file', 'config/robot.yaml']
     controller += ['--params-file', 'config/fuzzy_pi.yaml']
+    for file in run.case.params_files:  # a tuned run: the study's file, as it is
+        controller += ['--params-file', file]
     for key, value in run.case.controller_parameters:
         controller += ['-p', f'fuzzy_pi_node:{key}:={value}']
     sim = ['--ros-args', '--params-file', 'config/robot.yaml', '--params-file', 'config/sim.yaml']
@@ -297,6 +306,12 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         help="skip the runs on the estimated torso state (the experiment file's estimator runs)",
     )
     parser.add_argument(
+        '--no-tuned',
+        dest='tuned',
+        action='store_false',
+        help="skip the runs of the experiment file's tuned controllers (config/tuned/)",
+    )
+    parser.add_argument(
         '--no-analysis', dest='analysis', action='store_false', help='record only, no analyze'
     )
     parser.add_argument('--experiment', type=Path, default=root / 'config' / 'experiment.yaml')
@@ -337,7 +352,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             f'ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"]}',
             flush=True,
         )
-        experiment = load_experiment(args.experiment, args.duration, args.estimator)
+        experiment = load_experiment(args.experiment, args.duration, args.estimator, args.tuned)
         if args.view_port is not None and not 0 < args.view_port < 65536:
             raise ExperimentError(f'--view-port must be 1..65535, got {args.view_port}')
         experiment = replace(experiment, view=args.view, view_port=args.view_port)

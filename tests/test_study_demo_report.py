@@ -1,0 +1,76 @@
+"""The demo's report beside the fair baseline: the tuned PI and Fuzzy-PI (experiment.yaml
+``tuned:``) against the paper's, the counts and the conclusion computed from known numbers."""
+
+from __future__ import annotations
+
+import pytest
+import yaml
+from fuzzypi_experiments.experiment import experiment_cases, tuned_cases
+from fuzzypi_experiments.report import TEMPLATE, _tuned_values, render
+from graph import ROOT
+
+
+def _ours(pi: float, fuzzy: float) -> dict:
+    return {'pi': dict.fromkeys('xyz', pi), 'fuzzy_pi': dict.fromkeys('xyz', fuzzy)}
+
+
+def _tuned(tuned_pi: float, tuned_fuzzy: float) -> dict:
+    cell = {'tuned_pi': dict.fromkeys('xyz', tuned_pi)}
+    cell['tuned_fuzzy_pi'] = dict.fromkeys('xyz', tuned_fuzzy)
+    files = {'tuned_pi': 'config/tuned/pi.yaml', 'tuned_fuzzy_pi': 'config/tuned/fuzzy_pi.yaml'}
+    return {'files': files, 'ours': {'mass': cell}}
+
+
+@pytest.mark.parametrize(
+    ('tuned_pi', 'tuned_fuzzy', 'needle', 'beats'),
+    [
+        (0.02, 0.01, 'conclusion stands', 3),  # tuned Fuzzy-PI better everywhere
+        (0.01, 0.02, 'conclusion is reversed', 3),  # tuned PI better everywhere
+        (0.05, 0.04, 'conclusion stands', 0),  # the tuned PI does not beat the paper's Fuzzy-PI
+    ],
+)
+def test_the_conclusion_follows_the_numbers(tuned_pi, tuned_fuzzy, needle, beats):
+    ours = {'mass': _ours(0.04, 0.03)}
+    values = _tuned_values(ours, _tuned(tuned_pi, tuned_fuzzy), ['mass'])
+    assert values['tuned_counts'] and values['n_cells'] == 3
+    assert values['paper_better'] == 3
+    assert values['tuned_pi_beats_paper_fuzzy'] == beats
+    assert needle in values['tuned_conclusion']
+    assert ('tuning' in values['tuned_conclusion']) == (beats > 0)
+
+
+def test_a_partial_win_names_the_axes():
+    ours = {'mass': _ours(0.04, 0.03)}
+    tuned = _tuned(0.02, 0.01)
+    tuned['ours']['mass']['tuned_fuzzy_pi']['y'] = 0.03  # worse than the tuned PI's 0.02 on Y
+    values = _tuned_values(ours, tuned, ['mass'])
+    assert values['tuned_better'] == 2
+    assert 'holds only in part' in values['tuned_conclusion']
+    assert 'not on mass Y' in values['tuned_conclusion']
+
+
+def test_the_section_renders_and_says_so_when_there_are_no_tuned_runs():
+    section = TEMPLATE[TEMPLATE.index('## The fair baseline') : TEMPLATE.index('## Runs')]
+    ours = {'mass': _ours(0.04, 0.03)}
+    text = render(section, {**_tuned_values(ours, _tuned(0.02, 0.01), ['mass']), 'metric_start': 6})
+    assert '| mass, Z | 0.04000 | 0.03000 | 0.02000 | 0.01000 |' in text
+    assert '`config/tuned/pi.yaml`' in text
+    empty = render(section, {**_tuned_values(ours, {}, ['mass']), 'metric_start': 6})
+    assert 'No run of a tuned controller was recorded' in empty
+    assert '| condition, axis |' not in empty
+
+
+def test_the_tuned_runs_of_the_experiment_file_use_committed_parameter_files():
+    """Each tuned controller of config/experiment.yaml runs in every condition from a parameter
+    file in the checkout, and the paper's cases are unchanged by it."""
+    experiment = yaml.safe_load((ROOT / 'config' / 'experiment.yaml').read_text())
+    cases = tuned_cases(experiment)
+    assert {c.controller for c in cases} == set(experiment.get('tuned') or {})
+    for case in cases:
+        (file,) = case.params_files
+        assert (ROOT / file).is_file() and not file.startswith('/'), file
+        params = yaml.safe_load((ROOT / file).read_text())['fuzzy_pi_node']['ros__parameters']
+        rules = params.get('rules_path')
+        assert rules is None or (ROOT / rules).is_file(), rules
+    paper = [c.name for c in experiment_cases()[0]]
+    assert not {c.name for c in cases} & set(paper)
