@@ -117,7 +117,8 @@ class BridgeNode(Node):
         self.channels: dict[str, foxglove.Channel] = {}
         self.latched: dict[str, tuple[bytes, int]] = {}  # topic -> its last message, log time
         self.subs: dict[str, Any] = {}
-        self.skipped: set[str] = set(DERIVED)  # derived here: a graph topic of that name is not
+        # Derived here: a graph topic of the same name is not forwarded beside it.
+        self.skipped: set[str] = set(DERIVED) if self.scene is not None else set()
         self.subscribed = _Subscribed()
         p = self.params
         # Every channel known now is made before the server starts (see the module docstring).
