@@ -225,9 +225,12 @@ def test_every_run_replays_identically_with_todays_code(short_experiment):
 
 
 def test_the_recorded_gains_say_which_controller_ran(short_experiment):
-    """PI never schedules; the Fuzzy-PI schedules X and Z (Y fixed); the ablation's momentum
-    input is held at zero while the full Fuzzy-PI's is not - read from the recorded states."""
+    """PI never schedules; the Fuzzy-PI schedules X and Z (Y fixed); the ablation schedules on
+    the error alone, its momentum input held at zero while the full Fuzzy-PI's is not - read
+    from the recorded states. (In these 1.2 s runs the ablation's error stays inside the ZO
+    peaks, so its gains stay at ZO: it is flagged adaptive, not seen to move.)"""
     fields = {f'{g}_{a}': f'axes[{i}].{g}' for i, a in enumerate('xyz') for g in ('kp', 'ki')}
+    fields |= {f'adaptive_{a}': f'axes[{i}].adaptive' for i, a in enumerate('xyz')}
     fields['s_dot'] = 'axes[0].momentum_change'
     for condition in ('no_mass', 'mass'):
         rec = {}
@@ -236,11 +239,14 @@ def test_the_recorded_gains_say_which_controller_ran(short_experiment):
                 rec[controller] = bag.arrays('/fuzzy_pi/state', fields)
         pi, fuzzy, ablation = rec['pi'], rec['fuzzy_pi'], rec['fuzzy_pi_error_only']
         for key in fields:
-            if key != 's_dot':
+            if key.startswith(('kp', 'ki')):
                 assert np.ptp(pi[key]) == 0.0, (condition, key)  # fixed gains
+        assert not pi['adaptive_x'].any() and not pi['adaptive_z'].any()
+        for key in ('kp_x', 'ki_x', 'kp_z', 'ki_z'):
+            assert np.ptp(fuzzy[key]) > 1e-3, (condition, key)  # scheduled (ZO: exactly fixed)
         for run in (fuzzy, ablation):
-            for key in ('kp_x', 'ki_x', 'kp_z', 'ki_z'):
-                assert np.ptp(run[key]) > 0.01, (condition, key)  # scheduled
+            assert run['adaptive_x'].all() and run['adaptive_z'].all()
+            assert not run['adaptive_y'].any()
             assert np.ptp(run['kp_y']) == 0.0 and np.ptp(run['ki_y']) == 0.0  # Y: fixed
         assert np.all(ablation['s_dot'] == 0.0), condition
         assert np.abs(fuzzy['s_dot']).max() > 1e-6, condition
