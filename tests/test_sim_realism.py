@@ -292,3 +292,12 @@ def test_a_fractional_count_parameter_is_refused():
     with pytest.raises(SimConfigError, match='transport_delay'):
         WorldConfig.from_parameters({'transport_delay': 1.5})
     assert WorldConfig.from_parameters({'transport_delay': 2.0}).transport_delay == 2
+
+
+def test_the_plants_own_cross_product_is_numpys_bit_for_bit():
+    from fuzzypi_sim.momentum import cross
+
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(size=(2, 10_000, 3)) * rng.uniform(1e-6, 1e3, size=(2, 10_000, 1))
+    assert np.array_equal(cross(a, b), np.cross(a, b))
+    assert np.array_equal(cross(a[0], b[0]), np.cross(a[0], b[0]))

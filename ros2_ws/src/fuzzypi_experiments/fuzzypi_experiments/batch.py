@@ -111,13 +111,13 @@ def simulate(
         step = 0
         while True:
             stamp_ns = step * period_ns
-            h = [float(v) for v in state.angular_momentum]
-            result = control.step(
+            h = state.angular_momentum.tolist()
+            result = control.step(  # the floats the messages carry (tolist: the same values)
                 stamp_ns,
                 state.joint_names,
-                [float(v) for v in state.positions],
-                [float(v) for v in state.torso_position],
-                [float(v) for v in state.torso_orientation],
+                state.positions.tolist(),
+                state.torso_position.tolist(),
+                state.torso_orientation.tolist(),
                 h,
             )
             steps.append((stamp_ns, state, h, result.output, result.answer.qdot))

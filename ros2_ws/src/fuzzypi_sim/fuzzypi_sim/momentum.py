@@ -39,8 +39,15 @@ def momentum_about(
     world orientation of each inertial frame.
     """
     spin = np.einsum('nij,nj,nkj,nk->ni', rot, inertia, rot, w)
-    orbit = np.cross(com - point, mass[:, None] * v)
+    orbit = cross(com - point, mass[:, None] * v)
     return (spin + orbit).sum(axis=0)
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of 3-vectors (last axis), bit for bit, without its per-call overhead."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def link_bodies(

@@ -143,9 +143,11 @@ def noise_streams(seed: int) -> dict[str, np.random.Generator]:
     return {name: np.random.default_rng(c) for name, c in zip(STREAMS, children, strict=True)}
 
 
-def convex_hull(points: np.ndarray) -> np.ndarray:
+def convex_hull(points: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain), (K, 2)."""
-    pts = sorted({(float(x), float(y)) for x, y in points})
+    if isinstance(points, np.ndarray):
+        points = points.tolist()
+    pts = sorted(set(map(tuple, points)))
     if len(pts) <= 2:
         return np.array(pts, dtype=float).reshape(-1, 2)
 
@@ -166,6 +168,20 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
 
     lower, upper = half(pts), half(reversed(pts))
     return np.array(lower[:-1] + upper[:-1], dtype=float)
+
+
+def _index(indices: np.ndarray) -> slice | np.ndarray:
+    """``indices`` as a slice where they are a contiguous run (a view: no copy), else as given."""
+    i = np.asarray(indices)
+    if len(i) and np.array_equal(i, np.arange(i[0], i[0] + len(i))):
+        return slice(int(i[0]), int(i[0]) + len(i))
+    return i
+
+
+def _block(indices: np.ndarray) -> tuple:
+    """The square block ``indices`` x ``indices`` of a matrix, as slices where contiguous."""
+    i = _index(indices)
+    return (i, i) if isinstance(i, slice) else np.ix_(i, i)
 
 
 class HumanoidWorld:
@@ -281,6 +297,17 @@ class HumanoidWorld:
             physicsClientId=c,
         )
         self._damping_eff = np.diag(self._damping)
+        u = self._implicit
+        self._mass_block = _block(u + 6)  # the floating base's 6 DoF come first
+        self._damping_block = _block(u)
+        self._arm_index = _index(self._arm)
+        self._diagonal = np.diag_indices(len(u))
+        self._damping_u = self._damping[u].copy()
+        self._target = np.zeros(len(self._movable))
+        self._dt = cfg.physics_step
+        self._neg_integral_limit = -self._integral_limit
+        self._neg_effort_limits = -self.effort_limits
+        self._neg_velocity_limits = -self.velocity_limits
         dyn = [pb.getDynamicsInfo(self.body, j, physicsClientId=c) for j in self._upper_body]
         self._ub_mass = np.array([d[0] for d in dyn])
         self._ub_inertia = np.array([d[2] for d in dyn])
@@ -292,6 +319,8 @@ class HumanoidWorld:
                 raise ModelError(f'foot_links: link {name!r} is not in {cfg.urdf_path}')
             self._feet.append(self.link_index[name])
         self._soles = np.array([self._sole_corners(f) for f in self._feet]).reshape(-1, 4, 3)
+        self._foot_of = {link: i for i, link in enumerate(self._feet)}
+        self._sole_list = [[tuple(c) for c in sole.tolist()] for sole in self._soles]
         self._readout = [*self._upper_body, *self._feet]  # one getLinkStates per step
         self._ub_torso = self._upper_body.index(self.torso_index)
         self._ub_ee = self._upper_body.index(self.ee_index)
@@ -333,35 +362,44 @@ class HumanoidWorld:
         )
 
     # ---- stepping -----------------------------------------------------------------------------
-    def _update_damping(self) -> None:
-        """Implicitly discretised upper-body damping D (M_u + dt D)^-1 M_u at this posture."""
+    def _update_damping(self, q: list[float] | None = None) -> None:
+        """Implicitly discretised upper-body damping D (M_u + dt D)^-1 M_u at this posture
+        (``q``: the joint positions, read here when not given)."""
         c = self._client
-        q = [s[0] for s in pb.getJointStates(self.body, self._movable, physicsClientId=c)]
-        m = np.array(pb.calculateMassMatrix(self.body, q, physicsClientId=c))
-        u = self._implicit
-        m_u = m[np.ix_(u + 6, u + 6)]  # the floating base's 6 DoF come first
-        d = np.diag(self._damping[u])
-        self._damping_eff[np.ix_(u, u)] = d @ np.linalg.solve(
-            m_u + self.config.physics_step * d, m_u
+        if q is None:
+            q = [s[0] for s in pb.getJointStates(self.body, self._movable, physicsClientId=c)]
+        m = pb.calculateMassMatrix(self.body, q, physicsClientId=c)  # nested lists
+        rows, cols = self._mass_block
+        if isinstance(rows, slice):  # only the block becomes an array: a third of the cost
+            m_u = np.array([row[cols] for row in m[rows]])
+        else:
+            m_u = np.array(m)[rows, cols]
+        # D diagonal: D X is a row scaling and M_u + dt D adds to the diagonal, bit for bit
+        # what the dense products give.
+        m_u_dt = m_u.copy()
+        m_u_dt[self._diagonal] += self._dt * self._damping_u
+        self._damping_eff[self._damping_block] = self._damping_u[:, None] * np.linalg.solve(
+            m_u_dt, m_u
         )
 
     def _physics_step(self, q_dot_cmd: np.ndarray) -> None:
         c = self._client
         states = pb.getJointStates(self.body, self._movable, physicsClientId=c)
-        q = np.fromiter((s[0] for s in states), float, len(states))
-        qd = np.fromiter((s[1] for s in states), float, len(states))
-        arm = self._arm
-        target = np.zeros(len(qd))
+        n = len(states)
+        q = np.fromiter((s[0] for s in states), float, n)
+        qd = np.fromiter((s[1] for s in states), float, n)
+        arm = self._arm_index
+        target = self._target
         target[arm] = q_dot_cmd
         err = q_dot_cmd - qd[arm]
         tau = self._kp * (self._q0 - q) + self._damping_eff @ (target - qd)
-        self._integral = np.clip(
-            self._integral + err * self.config.physics_step,
-            -self._integral_limit,
+        # np.minimum(np.maximum(.)) is np.clip without its Python overhead, the same values
+        self._integral = np.minimum(
+            np.maximum(self._integral + err * self._dt, self._neg_integral_limit),
             self._integral_limit,
         )
         tau[arm] += self._ki * self._integral
-        tau = np.clip(tau, -self.effort_limits, self.effort_limits)
+        tau = np.minimum(np.maximum(tau, self._neg_effort_limits), self.effort_limits)
         pb.setJointMotorControlArray(
             self.body, self._movable, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=c
         )
@@ -375,12 +413,12 @@ class HumanoidWorld:
             raise CommandError(f'arm command must have {len(self._arm)} values, got {cmd.shape}')
         if not np.all(np.isfinite(cmd)):
             raise CommandError(f'arm command must be finite, got {cmd.tolist()}')
-        cmd = np.clip(cmd, -self.velocity_limits, self.velocity_limits)
+        cmd = np.minimum(np.maximum(cmd, self._neg_velocity_limits), self.velocity_limits)
         if self._pending:  # transport delay: the command of N steps ago acts now
             self._pending.append(cmd)
             cmd = self._pending.popleft()
         self._v_prev = self._v
-        self._update_damping()
+        self._update_damping(self._q_list)
         n = self.config.physics_steps
         for i in range(self._step * n, (self._step + 1) * n):
             if self._push[0] <= i < self._push[1]:
@@ -438,7 +476,8 @@ class HumanoidWorld:
         """Read the physics out once per step; the sensors' realism acts here."""
         cfg, c = self.config, self._client
         states = pb.getJointStates(self.body, self._movable, physicsClientId=c)
-        q = np.array([s[0] for s in states])
+        self._q_list = [s[0] for s in states]
+        q = np.array(self._q_list)
         links = pb.getLinkStates(
             self.body,
             self._readout,
@@ -446,16 +485,21 @@ class HumanoidWorld:
             computeForwardKinematics=1,
             physicsClientId=c,
         )
-        ub = links[: len(self._upper_body)]
+        n_ub = len(self._upper_body)
+        ub = links[:n_ub]
         com = np.array([s[0] for s in ub])
         rot = np.array([pb.getMatrixFromQuaternion(s[1]) for s in ub]).reshape(-1, 3, 3)
         v = np.array([s[6] for s in ub])
         w_links = np.array([s[7] for s in ub])
         t = ub[self._ub_torso]
         origin, quat, w = np.array(t[4]), np.array(t[5]), np.array(t[7])
-        self._v = np.array(t[6]) + np.cross(w, origin - np.array(t[0]))
+        # the torso origin's velocity v_com + w x (origin - com), in plain floats: one vector
+        (vx, vy, vz), (wx, wy, wz), (ox, oy, oz), (cx, cy, cz) = t[6], t[7], t[4], t[0]
+        dx, dy, dz = ox - cx, oy - cy, oz - cz
+        self._v = np.array([vx + (wy * dz - wz * dy), vy + (wz * dx - wx * dz),
+                            vz + (wx * dy - wy * dx)])  # fmt: skip
         momentum = momentum_about(origin, self._ub_mass, self._ub_inertia, com, rot, v, w_links)
-        r = np.array(pb.getMatrixFromQuaternion(quat)).reshape(3, 3)
+        r = np.array(pb.getMatrixFromQuaternion(t[5])).reshape(3, 3)
         accel = (self._v - self._v_prev) / cfg.control_period + np.array([0.0, 0.0, GRAVITY])
         gyro = r.T @ w
         acc = r.T @ accel
@@ -473,7 +517,7 @@ class HumanoidWorld:
         if cfg.encoder_counts:
             count = 2.0 * math.pi / cfg.encoder_counts
             measured = np.round(measured / count) * count
-        cop, polygon, forces = self._balance(links[len(self._upper_body) :])
+        cop, polygon, forces = self._balance(links[n_ub:])
         tilt = math.acos(max(-1.0, min(1.0, r[2, 2])))
         return WorldState(
             step=self._step,
@@ -496,31 +540,35 @@ class HumanoidWorld:
         )
 
     def _balance(self, feet: Sequence[tuple]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Centre of pressure, support polygon and per-foot normal force (module docstring)."""
+        """Centre of pressure, support polygon and per-foot normal force (module docstring);
+        ``feet``: the feet's link states. Plain floats: a handful of points per step."""
         contacts = pb.getContactPoints(
             bodyA=self.body, bodyB=self._ground, physicsClientId=self._client
         )
-        forces = np.zeros(len(self._feet))
-        total, moment = 0.0, np.zeros(3)
+        forces = [0.0] * len(self._feet)
+        total = mx = my = mz = 0.0
         for p in contacts:
-            fn = p[9]
+            fn, (x, y, z) = p[9], p[6]
             total += fn
-            moment += fn * np.array(p[6])
-            if p[3] in self._feet:
-                forces[self._feet.index(p[3])] += fn
-        cop = moment / total if total > 0 else np.full(3, np.nan)
-        corners = [
-            np.array(f[0])[:, None]
-            + np.array(pb.getMatrixFromQuaternion(f[1])).reshape(3, 3) @ sole.T
-            for f, sole, fn in zip(feet, self._soles, forces, strict=True)
-            if fn > FOOT_CONTACT_FORCE
-        ]
-        polygon = (
-            convex_hull(np.concatenate([c.T for c in corners])[:, :2])
-            if corners
-            else np.zeros((0, 2))
-        )
-        return cop, polygon, forces
+            mx += fn * x
+            my += fn * y
+            mz += fn * z
+            foot = self._foot_of.get(p[3])
+            if foot is not None:
+                forces[foot] += fn
+        cop = np.array([mx, my, mz]) / total if total > 0 else np.full(3, np.nan)
+        corners = []
+        for (position, orientation, *_), sole, fn in zip(
+            feet, self._sole_list, forces, strict=True
+        ):
+            if fn > FOOT_CONTACT_FORCE:
+                px, py, _ = position
+                r = pb.getMatrixFromQuaternion(orientation)
+                corners += [
+                    (px + r[0] * cx + r[1] * cy + r[2] * cz, py + r[3] * cx + r[4] * cy + r[5] * cz)
+                    for cx, cy, cz in sole
+                ]
+        return cop, convex_hull(corners), np.array(forces)
 
     def upper_body_momentum(self) -> np.ndarray:
         """Upper-body angular momentum about the torso origin, world axes [N m s]."""

@@ -1,0 +1,155 @@
+"""The in-process batch runner's speed beside PyBullet's own stepping of the same model.
+
+The batch rate is sim seconds of the paper's 10 s reach (5 kg Fuzzy-PI, the experiment's
+``mass_fuzzy_pi``) per second of CPU time of the one thread that runs it ("per core": the
+machine's other load does not count; the wall-clock rates are in the note), world building and
+settling included: ``simulate_case``
+from parameters to the last state. Two figures: a *cold* run (the first of its settle key in the
+process: the 4 s settle simulated) and a *warm* one (every later run of that key, e.g. the other
+controllers of a scenario: the settled stance restored from the settle cache).
+
+The peer, measured in the same run on the same robot, is bare ``stepSimulation`` of the settled
+model with no servo torques and no read-out (0.3 s windows right after the settle, while the
+unpowered robot only starts to sag), as in bench_sim. Bare and batch runs alternate and the
+medians are reported, so that the machine's load weighs on both alike. The goal is the issue's:
+at least 4x real time per core, and at least 63 % of the bare rate.
+
+A breakdown per control step (CPU time of one warm run, thread clock) says where the rest goes.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import pybullet as pb
+from fuzzypi_experiments import batch
+from fuzzypi_experiments.experiment import experiment_cases
+from fuzzypi_sim import world as world_module
+from fuzzypi_sim.world import HumanoidWorld, WorldConfig, clear_settle_cache
+
+from benchmarks.common import BenchResult
+
+CASE = 'mass_fuzzy_pi'
+DURATION = 10.0  # [s] the reach
+BARE_WINDOW = 0.3  # [s] of bare stepping per sample
+ROUNDS = 3
+
+
+def _case():
+    return next(c for c in experiment_cases()[0] if c.name == CASE)
+
+
+def _rates(seconds: float, wall: float, cpu: float) -> tuple[float, float]:
+    """(sim s per CPU s of this thread, sim s per wall s)."""
+    return seconds / cpu, seconds / wall
+
+
+def _bare_rate(world: HumanoidWorld) -> tuple[float, float]:
+    """Bare stepSimulation from the settled stance: (per CPU s, per wall s)."""
+    world.reset()
+    c = world.client
+    steps = round(BARE_WINDOW / world.config.physics_step)
+    t0, c0 = time.perf_counter(), time.thread_time()
+    for _ in range(steps):
+        pb.stepSimulation(physicsClientId=c)
+    return _rates(BARE_WINDOW, time.perf_counter() - t0, time.thread_time() - c0)
+
+
+def _batch_rate(case, *, cold: bool) -> tuple[float, float]:
+    """One batch run of the reach: (per CPU s, per wall s)."""
+    if cold:
+        clear_settle_cache()
+    t0, c0 = time.perf_counter(), time.thread_time()
+    batch.simulate_case(case, DURATION)
+    return _rates(DURATION, time.perf_counter() - t0, time.thread_time() - c0)
+
+
+def run() -> list[BenchResult]:
+    case = _case()
+    sim, _, _ = batch.case_parameters(case)
+    config = WorldConfig.from_parameters(sim)
+    _batch_rate(case, cold=False)  # imports and first-call costs out of the way
+    bare, cold, warm = [], [], []
+    with HumanoidWorld(config) as world:
+        for _ in range(ROUNDS):
+            bare.append(_bare_rate(world))
+            cold.append(_batch_rate(case, cold=True))
+            bare.append(_bare_rate(world))
+            warm.append(_batch_rate(case, cold=False))
+
+    def median(samples, i):
+        return statistics.median(s[i] for s in samples)
+
+    split = _split(case)
+    where = (
+        f'per control step, CPU: stepping {split["stepping"]:.0f} us, plant Python '
+        f'{split["plant"]:.0f} us, control step {split["control"]:.0f} us, runner '
+        f'{split["runner"]:.0f} us'
+    )
+    walls = (
+        f'wall clock: warm {median(warm, 1):.2f}x, cold {median(cold, 1):.2f}x, bare '
+        f'{median(bare, 1):.2f}x real time'
+    )
+    return [
+        BenchResult(
+            'batch: 10 s reach per CPU s, warm (settle restored)',
+            median(warm, 0),
+            'x real time',
+            peer='bare stepSimulation, same model',
+            peer_value=median(bare, 0),
+            goal='>= 4x real time per core; ratio >= 0.63',
+            note=f'{where}; {walls}',
+        ),
+        BenchResult(
+            'batch: 10 s reach per CPU s, cold (settle simulated)',
+            median(cold, 0),
+            'x real time',
+            peer='bare stepSimulation, same model',
+            peer_value=median(bare, 0),
+            note='the first run of a settle key in a process: the 4 s settle before the reach',
+        ),
+    ]
+
+
+def _split(case) -> dict[str, float]:
+    """CPU time per control step [us] of one warm run, by where it goes."""
+    spent = {'stepping': 0.0, 'world': 0.0, 'control': 0.0}
+
+    def timed(key, f):
+        def g(*a, **k):
+            t = time.thread_time()
+            try:
+                return f(*a, **k)
+            finally:
+                spent[key] += time.thread_time() - t
+
+        return g
+
+    originals = (
+        (world_module.pb, 'stepSimulation', 'stepping'),
+        (world_module.HumanoidWorld, 'step', 'world'),
+        (batch.ControlStep, 'step', 'control'),
+    )
+    saved = [(obj, name, getattr(obj, name)) for obj, name, _ in originals]
+    try:
+        for obj, name, key in originals:
+            setattr(obj, name, timed(key, getattr(obj, name)))
+        t0 = time.thread_time()
+        run = batch.simulate_case(case, DURATION)
+        total = time.thread_time() - t0
+    finally:
+        for obj, name, f in saved:
+            setattr(obj, name, f)
+    steps = len(run.series.t)
+    return {
+        'stepping': spent['stepping'] / steps * 1e6,
+        'plant': (spent['world'] - spent['stepping']) / steps * 1e6,
+        'control': spent['control'] / steps * 1e6,
+        'runner': (total - spent['world'] - spent['control']) / steps * 1e6,
+    }
+
+
+if __name__ == '__main__':
+    for r in run():
+        print(r, r.ratio)
