@@ -1,7 +1,8 @@
 # estimator_node: /torso/pose and /torso/angular_momentum from /joint_states and /imu/torso, what
 # a real humanoid driver publishes (fuzzypi_control/estimator.py has the method).
 # Started as: scripts/run_node.sh fuzzypi_control estimator_node --ros-args
-#   --params-file config/robot.yaml --params-file config/estimator.yaml [-p estimator_node:payload_mass:=5.0]
+#   --params-file config/robot.yaml --params-file config/estimator.yaml
+#   [-p estimator_node:payload_mass:=5.0]
 # The robot (urdf_path, world_frame, base_link = the torso, ee_link) comes from robot.yaml. Every
 # parameter is read at start: the feet are anchored at the first state.
 estimator_node:
@@ -32,14 +33,28 @@ estimator_node:
     # f_s / 2 = 125 Hz: 0.014 * sqrt(125) = 0.157 deg/s = 2.7e-3 rad/s. The accuracy test gives
     # sim_node this same noise (its gyro_noise) for the noisy case.
     gyro_noise: 2.7e-3          # rad/s
-    # A stance foot's sole is taken as still; how far from still it may be. sim_node's feet rock
-    # by 2e-4 rad/s rms about x and their soles slide by < 1e-5 m/s (measured while the arm
-    # swings); 1e-3 leaves margin for a real robot's compliant soles. With both feet flat the
-    # legs alone fix the whole base velocity; these weights let them outvote the gyro's noise,
-    # whose ~11 N m s per rad/s gain to the momentum (the upper body ~1 m above the ankles)
-    # would otherwise be a third of the slow reach's momentum range (measured: 33 %, no tool).
-    foot_linear_noise: 1.0e-3   # m/s
-    foot_angular_noise: 1.0e-3  # rad/s
+    # A stance foot's sole is taken as still; how far from still it may be (std), the sole
+    # point's velocity and the foot's angular velocity about its own x (roll), y (pitch), z.
+    # With both feet flat the legs alone fix the whole base velocity, and these weights let
+    # them outvote the gyro's noise, whose ~11 N m s per rad/s gain to the momentum (the upper
+    # body ~1 m above the ankles) is otherwise a third of the slow reach's momentum range
+    # (measured, gyro alone: 33 % on Y without the tool). But a foot is not quite still:
+    # sim_node's soles slide by < 1e-5 m/s and its feet rock, most about their long axis (a
+    # sole 0.12 m wide and 0.24 m long rolls more easily than it pitches): 1.5-1.7e-4 rad/s rms
+    # in roll and 2-3e-5 in pitch during the paper's reach, 4.5e-4 in roll and 1.2e-4 in pitch
+    # during the training library's lateral sweep (measured). Roll is therefore weighed like
+    # the gyro (2.7e-3), pitch and yaw at 1e-3: the lateral sweep's X momentum error is 3.6 % of
+    # its range with clean sensors (5.3 % with 1e-3 in roll) and 11.7 % with the MEMS gyro
+    # noise (20.6 % with 5e-3 in roll).
+    foot_linear_noise: 1.0e-3                      # m/s
+    foot_angular_noise: [2.7e-3, 1.0e-3, 1.0e-3]   # rad/s, about the foot's x, y, z
+    # Huber threshold of that fit [std]: an equation further off than this (a foot that tilts
+    # or slips under a push) is down-weighted to threshold / residual, 0 = plain least squares.
+    # With clean sensors and flat feet every residual stays below it (the fit is unchanged,
+    # measured on the paper's reach); in the training library's lateral push the Y momentum
+    # error falls from 9.8 % to 6.1 % of its range, in the push during the reach from 5.1 % to
+    # 4.6 % (measured; 2 or 1 do no better).
+    outlier_threshold: 3.0
     # The tool held by ee_link, a solid sphere, as sim_node attaches it (config/sim.yaml
     # payload_offset, payload_radius; the experiment passes payload_mass per condition).
     payload_mass: 0.0                   # kg

@@ -111,6 +111,23 @@ def test_a_still_torso_gives_the_mock_drivers_momentum_exactly():
     np.testing.assert_allclose(e.velocity, 0.0, atol=1e-12)
 
 
+def test_a_foot_that_turns_is_outvoted_not_followed():
+    """One foot's joint velocities say it turns (0.05 rad/s of ankle roll it does not have, as a
+    foot tilting under a push would): plain least squares drags the whole base twist with it,
+    Huber's reweighting (outlier_threshold) keeps the momentum close to the truth."""
+    with HumanoidWorld(WorldConfig(settle_time=0.5)) as world:
+        first, state = world.state(), world.step(swing(0))
+    velocities = [float(v) for v in state.velocities]
+    velocities[state.joint_names.index('l_ankle_roll')] += 0.05
+    error = {}
+    for threshold in (0.0, 3.0):
+        step = make_step(outlier_threshold=threshold)
+        feed(step, 0, first)
+        e = feed(step, 1, state, velocities=velocities)
+        error[threshold] = np.linalg.norm(e.angular_momentum - state.angular_momentum)
+    assert error[3.0] < error[0.0] / 4, error
+
+
 @pytest.fixture(scope='module')
 def standing():
     with HumanoidWorld(WorldConfig(settle_time=0.5)) as world:
@@ -178,6 +195,7 @@ def test_an_older_stamp_is_refused_and_unpaired_inputs_are_bounded(standing):
         ({'feet': []}, 'feet'),
         ({'imu_link': 'chest'}, 'imu_link'),
         ({'gyro_noise': 0.0}, 'gyro_noise'),
+        ({'foot_angular_noise': [1e-3]}, 'foot_angular_noise'),
         ({'payload_mass': -1.0}, 'payload_mass'),
         ({'sole_point': [0.0, 0.0]}, 'sole_point'),
     ],

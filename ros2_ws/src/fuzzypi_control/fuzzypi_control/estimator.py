@@ -23,11 +23,14 @@ estimate):
   IMU link's orientation in it.
 * **Velocity** of the floating base, its twist (6 unknowns), by weighted least squares over the
   IMU's angular velocity and, for each stance foot, its sole point's velocity and its angular
-  velocity being zero, each equation weighted by 1 / its noise (``gyro_noise``,
-  ``foot_linear_noise``, ``foot_angular_noise``). With both feet flat the legs alone fix the
-  whole twist; the weights let them outvote a MEMS gyro's noise, which the upper body's lever of
-  ~1 m over the ankles turns into ~11 N m s of momentum per rad/s (with the gyro alone, the
-  noisy reach without the tool had a momentum error of a third of its range; fused, 2 %).
+  velocity being zero (in the sole's axes), each equation weighted by 1 / its noise
+  (``gyro_noise``, ``foot_linear_noise``, ``foot_angular_noise`` per axis: a foot rolls more
+  than it pitches). With both feet flat the legs alone fix the whole twist; the weights let them
+  outvote a MEMS gyro's noise, which the upper body's lever of ~1 m over the ankles turns into
+  ~11 N m s of momentum per rad/s (with the gyro alone, the noisy reach without the tool had a
+  pitch momentum error of a third of its range; fused, 2 %). Then Huber's reweighting
+  (``outlier_threshold``): an equation many stds off, a foot that tilts or slips, stops
+  dragging the others. config/estimator.yaml gives the measured reasons for each weight.
 * **Angular momentum** of the upper body about the torso origin, world axes, with absolute
   velocities, exactly the definition of ``fuzzypi_sim.momentum`` (the top-level README)::
 
@@ -58,7 +61,7 @@ import math
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, NoReturn
 
 import numpy as np
 from fuzzypi_common.parameters import RobotParameters, param, parse
@@ -66,6 +69,7 @@ from fuzzypi_common.parameters import RobotParameters, param, parse
 from fuzzypi_control.errors import ConfigError, RejectedInputError
 
 ROOT_JOINT = 'root_joint'  # Pinocchio's name for the free-flyer joint it adds
+IRLS_ITERATIONS = 3  # reweightings of the velocity fit (the weights settle within 2-3)
 
 
 class EstimatorConfigError(ConfigError):
@@ -89,8 +93,13 @@ class EstimatorParameters:
     foot_linear_noise: float = param(
         1e-3, 'std of a stance sole point velocity about zero [m/s]', above=0.0
     )
-    foot_angular_noise: float = param(
-        1e-3, 'std of a stance foot angular velocity about zero [rad/s]', above=0.0
+    foot_angular_noise: tuple[float, float, float] = param(
+        (1e-3, 1e-3, 1e-3),
+        'std of a stance foot angular velocity about zero, about its x, y, z [rad/s]',
+        above=0.0,
+    )
+    outlier_threshold: float = param(
+        3.0, 'Huber threshold of the velocity fit [std], 0 = plain least squares', minimum=0.0
     )
     payload_mass: float = param(0.0, 'tool held by ee_link: a solid sphere [kg]', minimum=0.0)
     payload_offset: tuple[float, float, float] = param(
@@ -183,7 +192,7 @@ class TorsoEstimator:
             raise EstimatorConfigError('urdf_path: only 1-DOF joints besides the floating base')
         self.params = params
         self._gyro_std = params.gyro_noise
-        self._foot_std = np.repeat([params.foot_linear_noise, params.foot_angular_noise], 3)
+        self._foot_std = np.array([*[params.foot_linear_noise] * 3, *params.foot_angular_noise])
         self._order: tuple[tuple[str, ...], np.ndarray, np.ndarray] | None = None
         self.anchors: np.ndarray | None = None  # (feet, 3) world sole points, set at the first
 
@@ -203,6 +212,18 @@ class TorsoEstimator:
                 iq[i], iv[i] = self._idx_q[key[i]], self._idx_v[key[i]]
             self._order = (key, iq, iv)
         return self._order[1], self._order[2]
+
+    def _fit(self, A: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The base twist: least squares of the weighted rows, then Huber's reweighting, so that
+        an equation ``outlier_threshold`` stds off (a foot that tilts or slips) counts as
+        ``threshold / residual`` of one instead of dragging the rest."""
+        x = np.linalg.lstsq(A, b, rcond=None)[0]
+        k = self.params.outlier_threshold
+        for _ in range(IRLS_ITERATIONS if k > 0 else 0):
+            r = np.abs(A @ x - b)
+            w = np.sqrt(np.minimum(1.0, k / np.maximum(r, 1e-300)))
+            x = np.linalg.lstsq(A * w[:, None], b * w, rcond=None)[0]
+        return x
 
     def estimate(
         self,
@@ -248,18 +269,19 @@ class TorsoEstimator:
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         # Weighted least squares over the base twist (local frame: linear, angular): the gyro,
-        # and each stance sole's linear and angular velocity being zero, each row by 1 / std.
+        # and each stance sole's linear and angular velocity being zero (in the sole's axes, in
+        # which a foot rocks unevenly), each row weighted by 1 / std.
         v = np.zeros(model.nv)
         v[iv[keep]] = vel
         J_imu = pin.getFrameJacobian(model, data, self._imu, pin.ReferenceFrame.LOCAL)[3:]
         rows = [J_imu[:, :6] / self._gyro_std]
         rhs = [(gyro - J_imu[:, 6:] @ v[6:]) / self._gyro_std]
         for s in self._soles:
-            J = pin.getFrameJacobian(model, data, s, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            J = pin.getFrameJacobian(model, data, s, pin.ReferenceFrame.LOCAL)
             J = J / self._foot_std[:, None]
             rows.append(J[:, :6])
             rhs.append(-J[:, 6:] @ v[6:])
-        v[:6] = np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)[0]
+        v[:6] = self._fit(np.vstack(rows), np.concatenate(rhs))
 
         pin.forwardKinematics(model, data, q, v)
         torso = pin.updateFramePlacement(model, data, self._torso)
@@ -317,10 +339,10 @@ class EstimatorStep:
         angular_velocity: Sequence[float],
     ) -> Estimate | None:
         if frame_id not in ('', self.imu_frame):
-            return self._refuse(f'IMU in frame {frame_id!r}, expected {self.imu_frame!r}')
+            self._refuse(f'IMU in frame {frame_id!r}, expected {self.imu_frame!r}')
         return self._arrive(stamp, self._imus, (orientation, angular_velocity))
 
-    def _refuse(self, reason: str) -> None:
+    def _refuse(self, reason: str) -> NoReturn:
         self.rejected[reason] += 1
         raise RejectedInputError(reason)
 

@@ -7,33 +7,45 @@ and momentum from it, and the same ``ControlStep`` as ``batch`` answers on that 
 world's own torso pose and momentum, its ground truth, are kept beside the estimate.
 
     python -m fuzzypi_experiments.estimation [--only mass_fuzzy_pi] [--duration 10]
-        [--gyro-noise 2.7e-3] [--truth-in-loop]
+        [--gyro-noise 2.7e-3] [--truth-in-loop] [--scenario config/scenarios]
 
-prints, per run, the estimator's accuracy (``metrics.estimator_accuracy``) and Table 2's
-deviations. Parameters come from the nodes' YAML files (``params.node_parameters``), the
-estimator's from config/estimator.yaml.
+prints, per run of the experiment (or per scenario of the training library, with fuzzy_pi), the
+estimator's accuracy (``metrics.estimator_accuracy``) and the tracking error in the metric
+window. Parameters come from the nodes' YAML files (``params.node_parameters``), the estimator's
+from config/estimator.yaml. :func:`load_comparison` reads the same estimate-and-truth pairs from
+the bag of a graph run on the estimate (``<run>_estimated``), for the analysis.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pybullet as pb
 from fuzzypi_common.stamps import header_ns, period_ns, seconds
-from fuzzypi_control.config import controller_step, ik_step, read_urdf, robot_parameters
+from fuzzypi_control.config import (
+    controller_step,
+    fuzzy_pi_parameters,
+    ik_step,
+    read_documents,
+    read_urdf,
+    robot_parameters,
+)
 from fuzzypi_control.control_step import ControlStep
 from fuzzypi_control.estimator import estimator_step
 from fuzzypi_sim.commands import check_command
 from fuzzypi_sim.world import HumanoidWorld, WorldConfig
 
 from fuzzypi_experiments.experiment import Case, experiment_cases
-from fuzzypi_experiments.metrics import estimator_accuracy, mean_abs_deviation
+from fuzzypi_experiments.metrics import estimator_accuracy
 from fuzzypi_experiments.params import node_parameters
 from fuzzypi_experiments.runs import AnalysisError, RunSeries
+from fuzzypi_experiments.scenario import Scenario, load_scenario, scenario_files
 
 ROBOT = 'config/robot.yaml'
 POSE, MOMENTUM = '/torso/pose', '/torso/angular_momentum'  # the estimate, in an estimated run
@@ -122,18 +134,55 @@ def run_estimated(
         NODE_FILES['sim_node'],
         {'payload_mass': case.payload_mass, 'gyro_noise': gyro_noise},
     )
-    ik = node_parameters('ik_node', NODE_FILES['ik_node'])
     ctl = node_parameters(
         'fuzzy_pi_node',
         NODE_FILES['fuzzy_pi_node'],
         {'mode': case.controller, **dict(case.controller_parameters)},
     )
+    return simulate_estimated(case.name, sim, ctl, duration, in_loop=in_loop)
+
+
+def run_scenario_estimated(
+    scenario: Scenario,
+    controller: str = 'fuzzy_pi',
+    *,
+    in_loop: bool = True,
+    gyro_noise: float | None = None,
+) -> EstimatedRun:
+    """One scenario of the training library (``fuzzypi_experiments.scenario``) with the
+    estimator, the controller ``mode`` given (``gyro_noise``: replaces the scenario's). The
+    estimator knows the scenario's tool from the start (a tool picked up later is in its model
+    before it is held)."""
+    noise = {} if gyro_noise is None else {'gyro_noise': gyro_noise}
+    sim = node_parameters('sim_node', NODE_FILES['sim_node'], {**scenario.sim, **noise})
+    ctl = node_parameters('fuzzy_pi_node', NODE_FILES['fuzzy_pi_node'], {'mode': controller})
+    documents = read_documents(fuzzy_pi_parameters(ctl))
+    documents['trajectory_path'] = scenario.trajectory_document
+    name = f'{scenario.name}_{controller}'
+    return simulate_estimated(name, sim, ctl, scenario.duration, documents, in_loop=in_loop)
+
+
+def simulate_estimated(
+    name: str,
+    sim: Mapping[str, Any],
+    ctl: Mapping[str, Any],
+    duration: float,
+    documents: Mapping[str, str] | None = None,
+    *,
+    in_loop: bool = True,
+    estimator_overrides: Mapping[str, Any] | None = None,
+) -> EstimatedRun:
+    """The closed loop on flat sim_node and fuzzy_pi_node parameters (``documents``: the rules
+    and trajectory texts, else read from its parameters), with ik_node's and estimator_node's
+    from their files (the estimator's tool: sim_node's payload; then ``estimator_overrides``)."""
+    ik = node_parameters('ik_node', NODE_FILES['ik_node'])
+    tool = {k: sim[k] for k in ('payload_mass', 'payload_offset', 'payload_radius') if k in sim}
     est = node_parameters(
-        'estimator_node', NODE_FILES['estimator_node'], {'payload_mass': case.payload_mass}
+        'estimator_node', NODE_FILES['estimator_node'], {**tool, **(estimator_overrides or {})}
     )
     config = WorldConfig.from_parameters(sim)
     estimator = estimator_step(est, read_urdf(robot_parameters(est)))  # as estimator_node
-    control = ControlStep(ik_step(ik), controller_step(ctl))
+    control = ControlStep(ik_step(ik), controller_step(ctl, documents))
     step_ns, stop_ns = period_ns(sim['control_period']), period_ns(duration)
 
     rows: dict[str, list] = {k: [] for k in ('t', 'desired', 'measured', 'command', 'kp', 'ki')}
@@ -188,7 +237,7 @@ def run_estimated(
     arrays = {k: np.array(v, dtype=float) for k, v in rows.items() if k != 'saturated'}
     used = arrays['eh'] if in_loop else arrays['th']
     series = RunSeries(
-        name=case.name,
+        name=name,
         t=arrays['t'],
         desired=arrays['desired'],
         measured=arrays['measured'],
@@ -209,38 +258,58 @@ def run_estimated(
     return EstimatedRun(series, torso, arrays['tilt'])
 
 
+def _line(name: str, run: EstimatedRun, window: tuple[float, float]) -> str:
+    a = run.torso.accuracy()
+    t = run.series.t
+    inside = (t >= window[0] - 1e-9) & (t <= window[1] + 1e-9)
+    dev = np.abs(run.series.desired[inside] - run.series.measured[inside]).mean(axis=0)
+    return (
+        f'{name:>28}: {a["steps"]} steps, position max {a["position_max_mm"]:.4f} mm, '
+        f'orientation max {a["orientation_max_deg"]:.1e} deg, momentum RMS '
+        + '/'.join(f'{v:.2f}' for v in a['momentum_rms_percent'])
+        + ' % of range ('
+        + '/'.join(f'{v:.3f}' for v in a['momentum_range'])
+        + f' N m s), feet tilt max {np.degrees(run.feet_tilt.max()):.3f} deg; mean |error| '
+        + ' '.join(f'{axis}={v:.5f}' for axis, v in zip('xyz', dev, strict=True))
+        + ' m'
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description='The torso estimator against the truth.')
     parser.add_argument('--only', action='append', default=[], help='<condition>_<controller>')
     parser.add_argument('--duration', type=float, help='sim s (default: experiment.yaml)')
     parser.add_argument('--experiment', default='config/experiment.yaml')
-    parser.add_argument('--gyro-noise', type=float, default=0.0, help='sim gyro std [rad/s]')
+    parser.add_argument(
+        '--gyro-noise', type=float, help="sim gyro std [rad/s] (default: 0, a scenario's own)"
+    )
     parser.add_argument(
         '--truth-in-loop', action='store_true', help='the controller on the truth, not the estimate'
     )
+    parser.add_argument(
+        '--scenario',
+        action='append',
+        default=[],
+        metavar='FILE|DIR',
+        help='scenarios of the training library instead of the experiment (fuzzy_pi)',
+    )
     args = parser.parse_args(argv)
+    in_loop = not args.truth_in_loop
+    print(f'controller on the {"estimate" if in_loop else "truth"}')
+    if args.scenario:
+        for path in scenario_files(args.scenario):
+            scenario = load_scenario(path)
+            run = run_scenario_estimated(scenario, in_loop=in_loop, gyro_noise=args.gyro_noise)
+            print(_line(scenario.name, run, scenario.metric_window), flush=True)
+        return 0
     cases, experiment = experiment_cases(args.experiment)
     cases = [c for c in cases if not args.only or c.name in args.only]
     duration = float(args.duration or experiment['duration'])
-    print(
-        f'gyro noise {args.gyro_noise} rad/s, controller on the '
-        f'{"truth" if args.truth_in_loop else "estimate"}, {duration} s'
-    )
+    gyro = args.gyro_noise or 0.0
+    print(f'gyro noise {gyro} rad/s, {duration} s')
     for case in cases:
-        run = run_estimated(
-            case, duration, gyro_noise=args.gyro_noise, in_loop=not args.truth_in_loop
-        )
-        a = run.torso.accuracy()
-        dev = mean_abs_deviation(run.series, float(experiment['metric_start']))
-        print(
-            f'{case.name:>24}: position max {a["position_max_mm"]:.4f} mm, orientation max '
-            f'{a["orientation_max_deg"]:.2e} deg, momentum rms '
-            + '/'.join(f'{v:.2f}' for v in a['momentum_rms_percent'])
-            + ' % of range (range '
-            + '/'.join(f'{v:.3f}' for v in a['momentum_range'])
-            + f' N m s), feet tilt max {np.degrees(run.feet_tilt.max()):.3f} deg; Table 2 '
-            + ' '.join(f'{k}={v:.5f}' for k, v in dev.items())
-        )
+        run = run_estimated(case, duration, gyro_noise=gyro, in_loop=in_loop)
+        print(_line(case.name, run, (float(experiment['metric_start']), duration)), flush=True)
     return 0
 
 
