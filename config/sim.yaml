@@ -108,8 +108,10 @@
     arm_torque_scale: 1.0
     # Lower-body compliance: kp and kd of the holding servos of the ankles, hips and waist (the
     # knees stay stiff: they carry the weight). THOR-RD's series-elastic legs let the torso sway by
-    # degrees where this stiff default leans by ~1 deg with the tool; 0.35 is the softest value
-    # documented (README: the 5 kg lift still stands, the torso pitches by several degrees).
+    # degrees where this stiff default leans 1.0 deg with the tool (1.7 deg peak in the paper's
+    # lift). Measured with the 5 kg lift (Fuzzy-PI): 0.5 leans 2.9 deg standing, 4.4 deg peak;
+    # 0.45, the softest value that carries the lift, 3.6 / 5.6 deg (the centre of pressure 29 mm
+    # from the edge of the feet); 0.4 topples in the lift (config/scenarios/fall_soft_legs_5kg).
     lower_body_stiffness_scale: 1.0
     lower_body_damping_scale: 1.0
     # A push on the torso's centre of mass: force [N] along push_direction (world frame,
