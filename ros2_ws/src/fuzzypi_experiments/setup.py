@@ -1,3 +1,5 @@
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = 'fuzzypi_experiments'
@@ -29,6 +31,8 @@ setup(
             ],
         ),
         ('share/' + package_name + '/urdf', ['../../../urdf/thor_rd.urdf']),
+        # The scenario library (batch_run --scenario config/scenarios).
+        ('share/' + package_name + '/config/scenarios', sorted(glob(CONFIG + 'scenarios/*.yaml'))),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
