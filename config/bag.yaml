@@ -11,6 +11,9 @@ bag_record:
     # graph started together with the recorder are not lost to discovery: the topic contract.
     # /topic:pkg/msg/Type, or /topic:pkg/msg/Type:transient_local for a latched topic.
     topic_types:
+      # The contract's /clock is reliable: recorded reliably too (a foreign, best-effort /clock
+      # still drives the recorder's time if this entry is removed).
+      - /clock:rosgraph_msgs/msg/Clock
       - /joint_states:sensor_msgs/msg/JointState
       - /imu/torso:sensor_msgs/msg/Imu
       - /torso/angular_momentum:geometry_msgs/msg/Vector3Stamped
@@ -55,14 +58,17 @@ bag_play:
     # true: publish /clock = bag time before each message (for sim-time nodes listening to the
     # replay) and do not replay a recorded /clock.
     publish_clock: false
-    # Start once every publisher has this many subscriptions and no new one has come for
-    # discovery_settle [s], waiting at most wait_timeout [s]: reliable DDS does not deliver to
-    # readers that match after a publish, and a recorder of every topic (scripts/record.sh)
-    # subscribes only once it has discovered our publishers (its discovery_period 0.5 s plus
-    # DDS discovery: 2 s covers both). discovery_settle 0 and wait_for_subscribers 0: at once.
+    # Start once every publisher has this many subscriptions (and as many as the graph shows
+    # for its topic) and no new one has come for discovery_settle [s], waiting at most
+    # wait_timeout [s]: reliable DDS does not deliver to readers that match after a publish, and
+    # a recorder of every topic (scripts/record.sh) subscribes only once it has discovered our
+    # publishers (its discovery_period 0.5 s plus DDS discovery, whose periodic announcements
+    # come every 3 s: 3 s covers both). discovery_settle 0 and wait_for_subscribers 0: at once.
     wait_for_subscribers: 0
-    discovery_settle: 2.0
+    discovery_settle: 3.0
     wait_timeout: 10.0
     # Publisher history (at least): a reliable keep-last writer overwrites samples a slow
-    # reader has not acknowledged yet; 100 is 0.4 s of one 250 Hz topic.
-    queue_depth: 100
+    # reader has not acknowledged yet; 1000 is 1 s of one 250 Hz topic replayed at rate 4, the
+    # margin a recorder beside the player needs (it stores ~8,000 msg/s; a demo bag at rate 4
+    # is ~12,000 msg/s).
+    queue_depth: 1000

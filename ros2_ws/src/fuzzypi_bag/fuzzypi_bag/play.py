@@ -11,8 +11,9 @@ s, so a recorder started beside the player misses nothing), ``queue_depth`` (pub
 history, at least).
 Remap topics with ROS remapping (``-r from:=to``). Each publisher takes the reliability and
 durability recorded for its topic, and a depth of at least ``queue_depth``.
-Refuses foreign, damaged and unindexed files and types not installed here: one-line error,
-exit code 1.
+Refuses foreign, damaged and unindexed files, and a bag (or a topic asked for by name) whose
+type is not installed here: one-line error, exit code 1; other topics of uninstalled types
+(``/tf``: no tf2_msgs wheel here) are left out with a warning.
 """
 
 from __future__ import annotations
@@ -97,7 +98,7 @@ class Player(Node):
         self.publish_clock = self.declare_parameter('publish_clock', False).value
         self.wait_subs = self.declare_parameter('wait_for_subscribers', 0).value
         self.wait_timeout = self.declare_parameter('wait_timeout', 10.0).value
-        self.settle = self.declare_parameter('discovery_settle', 2.0).value
+        self.settle = self.declare_parameter('discovery_settle', 3.0).value
         depth = self.declare_parameter('queue_depth', 100).value
         if not path:
             raise ConfigError('no bag given (argument or parameter bag).')
@@ -112,43 +113,66 @@ class Player(Node):
         names = wanted or sorted(self.bag.topics)
         if self.publish_clock:
             names = [t for t in names if t != CLOCK_TOPIC]
-        self.played = names
         self.pubs = {}
+        self.skipped: dict[str, str] = {}  # topic -> type not installed here
         for topic in names:
             info = self.bag.topics[topic]
             try:
                 cls = message_class(info.msgtype)
-            except DefinitionError:
-                raise UnknownTypeError(
-                    f'{path}: topic {topic} has type {info.msgtype!r}, which is not installed '
-                    'here; cannot publish it (select other topics with -p topics:=...).'
-                ) from None
+            except DefinitionError as exc:
+                if wanted:  # asked for by name: say so and stop
+                    raise UnknownTypeError(
+                        f'{path}: topic {topic} has type {info.msgtype!r}, which is not '
+                        'installed here; cannot publish it (select other topics with '
+                        '-p topics:=...).'
+                    ) from exc
+                self.skipped[topic] = info.msgtype
+                continue
             qos = publisher_qos(info.qos_profiles, default_depth=depth)
             self.pubs[topic] = self.create_publisher(cls, topic, qos)
+        if self.skipped and not self.pubs:
+            raise UnknownTypeError(
+                f'{path}: no topic of an installed type; not installed here: '
+                + ', '.join(f'{t} [{m}]' for t, m in self.skipped.items())
+            )
+        if self.skipped:  # e.g. /tf: tf2_msgs has no wheel, the bag holds it for viewers
+            self.get_logger().warn(
+                'not replaying (type not installed here): '
+                + ', '.join(
+                    f'{t} [{m}] ({self.bag.topics[t].count})' for t, m in self.skipped.items()
+                )
+            )
+        self.played = [t for t in names if t in self.pubs]
         self.clock_pub = None
         if self.publish_clock:
             qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
             self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, qos)
-        self.published = dict.fromkeys(names, 0)
+        self.published = dict.fromkeys(self.played, 0)
 
     def wait_for_subscribers(self, stop: list[bool]) -> None:
-        """Start once the subscribers that are coming have matched: every publisher has at
-        least ``wait_for_subscribers`` subscriptions and no count has changed for
-        ``discovery_settle`` s (a recorder of all topics subscribes only after it has seen our
-        publishers), at most ``wait_timeout`` s; reliable DDS sends nothing to late readers."""
-        pubs = list(self.pubs.values()) + ([self.clock_pub] if self.clock_pub else [])
+        """Start once the subscribers that are coming have matched, at most ``wait_timeout`` s:
+        every publisher has at least ``wait_for_subscribers`` subscriptions and as many as the
+        graph shows for its topic, and no count has changed for ``discovery_settle`` s (a
+        recorder of every topic subscribes only once it has seen our publishers). Reliable DDS
+        sends nothing to a reader that matches after the publish."""
+        pubs = dict(self.pubs)
+        if self.clock_pub is not None:
+            pubs[CLOCK_TOPIC] = self.clock_pub
         start = time.monotonic()
-        counts: list[int] = []
+        seen: list[tuple[int, int]] = []
         changed = start
         while not stop and time.monotonic() - start < self.wait_timeout:
             now = time.monotonic()
-            current = [p.get_subscription_count() for p in pubs]
-            if current != counts:
-                counts, changed = current, now
-            if all(n >= self.wait_subs for n in counts) and now - changed >= self.settle:
+            counts = [
+                (p.get_subscription_count(), self.count_subscribers(t)) for t, p in pubs.items()
+            ]
+            if counts != seen:
+                seen, changed = counts, now
+            matched = all(m >= max(self.wait_subs, g) for m, g in counts)
+            if matched and now - changed >= self.settle:
                 self.get_logger().info(
-                    f'{sum(counts)} subscription(s) matched on {len(pubs)} topic(s) after '
-                    f'{now - start:.1f} s'
+                    f'{sum(m for m, _ in counts)} subscription(s) matched on {len(pubs)} '
+                    f'topic(s) after {now - start:.1f} s'
                 )
                 return
             time.sleep(0.02)

@@ -91,8 +91,15 @@ class Recorder(Node):
         self.clock_channel: int | None = None
         if self.sim_time:
             # Created first, so in every executor cycle /clock is taken before the data it
-            # stamps; best effort like rclpy's own time source, so any /clock publisher matches.
-            qos = QoSProfile(depth=self.depth, reliability=ReliabilityPolicy.BEST_EFFORT)
+            # stamps. Best effort like rclpy's own time source, so any /clock publisher matches;
+            # reliable when topic_types declares /clock (our drivers publish it reliable), so a
+            # busy moment loses none of the recorded clock.
+            reliability = (
+                ReliabilityPolicy.RELIABLE
+                if CLOCK_TOPIC in self.declared
+                else ReliabilityPolicy.BEST_EFFORT
+            )
+            qos = QoSProfile(depth=self.depth, reliability=reliability)
             self.subs[CLOCK_TOPIC] = self.create_subscription(
                 ClockMsg, CLOCK_TOPIC, self._on_clock, qos, raw=True
             )
@@ -261,11 +268,15 @@ class Recorder(Node):
         return counts
 
 
+DRAIN_LIMIT = 10.0  # s: at most this long to take what DDS delivered before a stop
+
+
 def run(executor: SingleThreadedExecutor, node: Recorder, stop: list[bool]) -> None:
-    """Spin until a stop is asked for, then take what DDS has already delivered."""
+    """Spin until a stop is asked for, then take what DDS has already delivered (a backlog
+    after a fast replay takes seconds), until nothing arrives for 3 spins or DRAIN_LIMIT."""
     while not stop:
         executor.spin_once(timeout_sec=0.1)
-    deadline = time.monotonic() + 2.0
+    deadline = time.monotonic() + DRAIN_LIMIT
     quiet = 0
     while quiet < 3 and time.monotonic() < deadline:
         before = node.received
