@@ -4,13 +4,14 @@ SHELL := /bin/bash
 ENV := source scripts/env.sh
 PYTEST_ARGS ?=
 
-.PHONY: help setup test demo bench lint format lock clean reference replay-check study
+.PHONY: help setup test demo bench soak lint format lock clean reference replay-check study
 
 help:
 	@echo "make setup   venv + pinned ROS 2 Jazzy wheels + colcon build (idempotent)"
 	@echo "make test    setup, then the whole test suite (pytest)"
 	@echo "make demo    setup, then the paper's experiment: bags/, results/"
 	@echo "make bench   setup, then every benchmark: one table, results/bench.json"
+	@echo "make soak    setup, then 1 h sim in process + 10 min of the graph: results/soak.json"
 	@echo "make study   setup, then the default study: results/study/default/ (README: Studies)"
 	@echo "make lint    ruff check + format check + mypy on the ROS-free cores"
 	@echo "make reference     re-record tests/data/reference_run (a behaviour change on purpose)"
@@ -27,6 +28,10 @@ demo: setup
 
 bench: setup
 	@$(ENV) && python scripts/bench.py
+
+# Long runs (not in CI): 1 h of sim time in process, 10 min of the graph; results/soak.json.
+soak: setup
+	@$(ENV) && python scripts/soak.py $(SOAK_ARGS)
 
 # The default study (config/studies/default.yaml): PI and Fuzzy-PI families tuned with the same
 # budget, judged on held-out scenarios. STUDY_ARGS: e.g. --quick, --scheduler ADDRESS, or
