@@ -94,3 +94,82 @@ def test_a_restarted_sim_with_its_clock_from_zero_is_followed_again():
     assert "the driver's clock started again" in ik_log
     assert "the driver's clock started again; the trajectory starts over" in ctl_log
     assert listener.states[-1].rejected_inputs == 0  # nothing refused as old
+
+
+def test_a_killed_recorder_leaves_the_graph_running_and_its_bag_recoverable(tmp_path):
+    import signal
+    import subprocess
+
+    from fuzzypi_bag.reader import BagReader
+    from graph import RUN_NODE
+
+    bag = tmp_path / 'bag'
+    listener = Listener()
+    rec_args = [
+        '--ros-args', '--params-file', str(CONFIG / 'bag.yaml'), '-p', f'bag_record:output:={bag}',
+        '-p', 'bag_record:topics:=[/joint_states,/torso/angular_momentum,/arm_controller/commands]',
+    ]  # fmt: skip
+    try:
+        with (
+            NodeProcess('fuzzypi_bag', 'bag_record', rec_args) as recorder,
+            NodeProcess('fuzzypi_control', 'ik_node', params('ik.yaml')),
+            NodeProcess('fuzzypi_control', 'fuzzy_pi_node', params('fuzzy_pi.yaml')),
+        ):
+            sim_args = [*params('sim.yaml'), '-p', 'sim_node:stop_after:=1.6']
+            sim_args += ['-p', 'sim_node:lockstep_min_subscribers:=2']  # the recorder too
+            with NodeProcess('fuzzypi_sim', 'sim_node', sim_args) as sim:
+                wait_until(lambda: len(listener.commands) > 150, 60.0, 'the run under way')
+                recorder.send(signal.SIGKILL)  # no finalising, no metadata.yaml
+                wait_until(lambda: not sim.alive(), 120.0, 'the sim to finish without it')
+                assert sim.proc.returncode == 0, sim.output()  # the graph did not notice
+    finally:
+        listener.close()
+    assert len(listener.commands) == 401  # every step of the 1.6 s answered
+    assert not (bag / 'metadata.yaml').exists()
+    fixed = subprocess.run(
+        [str(RUN_NODE), 'fuzzypi_bag', 'bag_recover', str(bag)],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert fixed.returncode == 0, fixed.stdout + fixed.stderr
+    with BagReader(bag) as reader:
+        stamps = [m.msg.header.stamp.sec * 10**9 + m.msg.header.stamp.nanosec
+                  for m in reader.messages('/joint_states')]  # fmt: skip
+    # A prefix of the run: from step 0, no gap, at least the chunks flushed before the kill.
+    expected = [k * 4_000_000 for k in range(len(stamps))]
+    assert len(stamps) > 50, len(stamps)
+    assert stamps == expected
+
+
+def test_a_restarted_controller_takes_over_without_a_jump_beyond_the_acceleration_limits():
+    """fuzzy_pi_node stopped mid-reach and started again: the lockstep sim waits (and resends),
+    the new controller starts the reach over from where the hand is, and the IK's acceleration
+    limits ramp the joint commands across the switch."""
+    import numpy as np
+
+    limits = np.array([5.0, 5.0, 5.0, 5.0, 10.0, 10.0, 10.0])
+    ik_args = [*params('ik.yaml'), '-p', f'ik_node:arm_acceleration_limits:={limits.tolist()}']
+    sim_args = [*params('sim.yaml'), '-p', 'sim_node:stop_after:=2.0']
+    sim_args += ['-p', 'sim_node:payload_mass:=5.0']
+    listener = Listener()
+    controllers = [NodeProcess('fuzzypi_control', 'fuzzy_pi_node', params('fuzzy_pi.yaml'))]
+    try:
+        with NodeProcess('fuzzypi_control', 'ik_node', ik_args) as ik:
+            with NodeProcess('fuzzypi_sim', 'sim_node', sim_args) as sim:
+                wait_until(lambda: len(listener.commands) > 250, 60.0, 'the reach under way')
+                assert controllers[0].stop() == 0
+                controllers.append(
+                    NodeProcess('fuzzypi_control', 'fuzzy_pi_node', params('fuzzy_pi.yaml'))
+                )
+                wait_until(lambda: not sim.alive(), 120.0, 'the sim to finish')
+                assert sim.proc.returncode == 0, sim.output()
+            assert ik.alive()
+    finally:
+        for controller in controllers:
+            controller.stop()
+        listener.close()
+    q = np.array(listener.commands)
+    assert len(q) >= 501
+    steps = np.abs(np.diff(np.vstack([np.zeros(7), q]), axis=0)) / 0.004
+    assert np.all(steps <= limits * (1 + 1e-9)), steps.max(axis=0)
+    restarts = [s for s in listener.states if s.trajectory_time == 0.0]
+    assert len(restarts) >= 2  # the second controller started its reach over
