@@ -301,3 +301,63 @@ def test_the_plants_own_cross_product_is_numpys_bit_for_bit():
     a, b = rng.normal(size=(2, 10_000, 3)) * rng.uniform(1e-6, 1e3, size=(2, 10_000, 1))
     assert np.array_equal(cross(a, b), np.cross(a, b))
     assert np.array_equal(cross(a[0], b[0]), np.cross(a[0], b[0]))
+
+
+# ---------------------------------------------------------------- the same realism in sim_node
+SIM_REALISM = {
+    'encoder_noise': 1e-4,
+    'encoder_counts': 4096,
+    'gyro_noise': 0.002,
+    'gyro_bias': (0.001, 0.0, -0.001),
+    'transport_delay': 2,
+    'arm_bandwidth_scale': 0.5,
+    'lower_body_stiffness_scale': 0.6,
+    'push_force': 50.0,
+    'push_start': 0.05,
+    'push_duration': 0.05,
+    'payload_mass': 2.0,
+    'payload_pickup_time': 0.1,
+    'noise_seed': 8,
+}
+
+
+@pytest.mark.graph
+def test_sim_node_runs_the_same_realism_as_the_in_process_world():
+    """sim_node over DDS with every kind of realism on gives the in-process world's numbers."""
+    from test_sim_node import run_lockstep, sine_commands
+
+    def ros(value):  # a -p value: a tuple as a YAML list
+        if isinstance(value, tuple):
+            return '[' + ','.join(str(float(v)) for v in value) + ']'
+        return value
+
+    peer, _ = run_lockstep(
+        sine_commands, stop_after=0.2, **{k: ros(v) for k, v in SIM_REALISM.items()}
+    )
+    with HumanoidWorld(WorldConfig(**SIM_REALISM)) as w:
+        states = [w.state()] + [w.step(sine_commands(k)) for k in range(50)]
+    published = np.array([m.position for m in peer.joint_states])
+    assert np.array_equal(published, stacked(states, 'positions'))
+    gyro = np.array([[m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z]
+                     for m in peer.imus])  # fmt: skip
+    assert np.array_equal(gyro, stacked(states, 'imu_angular_velocity'))
+
+
+@pytest.mark.graph
+@pytest.mark.parametrize(
+    ('key', 'value', 'cause'),
+    [
+        ('transport_delay', '-1', 'transport_delay must be a whole number >= 0'),
+        ('encoder_counts', '1', 'encoder_counts must be 0'),
+        ('arm_torque_scale', '0.0', 'arm_torque_scale must be > 0'),
+        ('payload_pickup_time', '3.0', 'payload_pickup_time 3.0 s needs a payload_mass'),
+    ],
+)
+def test_sim_node_refuses_a_bad_realism_setting_naming_it(key, value, cause):
+    from graph import NodeProcess, wait_until
+    from test_sim_node import driver_args
+
+    with NodeProcess('fuzzypi_sim', 'sim_node', driver_args(**{key: value})) as node:
+        wait_until(lambda: not node.alive(), 30.0, 'sim_node to refuse')
+        assert node.proc.returncode == 2, node.output()
+        assert cause in node.output() and 'Traceback' not in node.output()
