@@ -67,10 +67,11 @@ is the normal-force-weighted mean of every robot-ground contact point (PyBullet'
 forces), the support polygon the convex hull of the soles (the feet's collision boxes' lower
 faces) of the feet that carry more than :data:`FOOT_CONTACT_FORCE`.
 
-Settle cache: the settled stance of step 0 depends only on ``WorldConfig.settle_key``; the first
-world of a key settles and saves it (``saveBullet``, with the servos' integrators), every later
-reset of the same key in the process restores it (``restoreState``) instead of simulating the
-settle again. The continuation is bit-identical (tested).
+Settle cache: the settled stance of step 0 depends only on ``WorldConfig.settle_key`` and the
+model's URDF text (hashed); the first world of a key settles and saves it (``saveBullet``, with
+the servos' integrators), every later reset of the same key in the process restores it
+(``restoreState``) instead of simulating the settle again. The continuation is bit-identical
+(tested).
 
 Upper-body angular momentum (``upper_body_momentum()``, ``state().angular_momentum``): the torso
 subtree about the torso origin, world axes, as :mod:`fuzzypi_sim.momentum` defines it.
@@ -86,6 +87,7 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import hashlib
 import math
 import os
 import shutil
@@ -217,7 +219,7 @@ class HumanoidWorld:
         self._noise = noise_streams(cfg.noise_seed)
         self._step = 0
         self._pending = deque(np.zeros(len(self._arm)) for _ in range(cfg.transport_delay))
-        settled = _SETTLED.get(cfg.settle_key)
+        settled = _SETTLED.get(self._settle_key)
         if settled is None:
             self._settle()
         else:
@@ -243,11 +245,12 @@ class HumanoidWorld:
         fd, path = tempfile.mkstemp(suffix='.bullet', dir=_cache_dir())
         os.close(fd)
         pb.saveBullet(path, physicsClientId=self._client)
-        _SETTLED[cfg.settle_key] = _Settled(path, self._integral.copy(), self._tau.copy())
+        _SETTLED[self._settle_key] = _Settled(path, self._integral.copy(), self._tau.copy())
 
     def _load_robot(self) -> None:
         cfg, c = self.config, self._client
         text = model_urdf_text(cfg)
+        self._settle_key = (cfg.settle_key, hashlib.sha256(text.encode()).hexdigest())
         if self._urdf_file is None:
             fd, self._urdf_file = tempfile.mkstemp(prefix='fuzzypi_sim_', suffix='.urdf')
             os.close(fd)
