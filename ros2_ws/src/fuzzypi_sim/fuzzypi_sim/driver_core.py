@@ -26,8 +26,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
@@ -98,6 +99,62 @@ class DriverStatus:
     values: dict[str, str]  # key -> value, in the order they are reported
 
 
+@dataclass
+class TickTiming:
+    """What the robot's clock sees of the graph (issue "hold 250 Hz"): the rate it steps at,
+    the steps taken without an answer to the state before (a stale command), and the latency
+    from publishing a state to the first command after it. Wall clock (the DDS reception stamps'
+    system clock); the last ``window`` steps."""
+
+    window: int = 2500
+    ticks: int = 0
+    stale: int = 0
+    _tick_times: deque = field(default_factory=deque)  # monotonic s of the last steps
+    _latency_ms: deque = field(default_factory=deque)
+    _published_ns: int = 0
+    _answered: bool = True
+
+    def published(self, wall_ns: int) -> None:
+        self._published_ns, self._answered = wall_ns, False
+
+    def command(self, received_ns: int) -> None:
+        if not self._answered and received_ns >= self._published_ns:
+            self._answered = True
+            _push(self._latency_ms, (received_ns - self._published_ns) * 1e-6, self.window)
+
+    def tick(self, now: float) -> None:
+        """A step is taken: stale if no command answered the state published before it."""
+        if self.ticks and not self._answered:
+            self.stale += 1
+        self.ticks += 1
+        _push(self._tick_times, now, self.window)
+
+    def rate_hz(self) -> float:
+        t = self._tick_times
+        return (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 and t[-1] > t[0] else 0.0
+
+    def summary(self) -> dict[str, str]:
+        lat = sorted(self._latency_ms)
+
+        def pct(q: float) -> str:
+            return f'{lat[min(len(lat) - 1, int(q * len(lat)))]:.2f}' if lat else 'nan'
+
+        return {
+            'tick_rate_hz': f'{self.rate_hz():.1f}',
+            'ticks': str(self.ticks),
+            'stale_ticks': str(self.stale),
+            'latency_p50_ms': pct(0.5),
+            'latency_p99_ms': pct(0.99),
+            'latency_max_ms': f'{lat[-1]:.2f}' if lat else 'nan',
+        }
+
+
+def _push(buffer: deque, value: float, window: int) -> None:
+    buffer.append(value)
+    if len(buffer) > window:
+        buffer.popleft()
+
+
 class Output(Protocol):
     """Where the core's messages go (the node's publishers)."""
 
@@ -145,6 +202,7 @@ class DriverCore:
         self._progress_step = 0
         self._rt_command = np.zeros(len(self.limits))
         self._watchdog = CommandWatchdog(params.command_timeout)
+        self.timing = TickTiming()
         self.watchdog_tripped = False
 
     @property
@@ -197,6 +255,7 @@ class DriverCore:
         """One command; ``received_ns``: the middleware's reception time (system clock), 0 if
         unknown."""
         arrival = time.monotonic()
+        self.timing.command(received_ns or time.time_ns())
         # A command the middleware received before the awaited state was even published cannot
         # answer it: it is a second answer to an earlier (re-published) state. Dropping it keeps
         # the lockstep pipeline from shifting by one step.
@@ -257,6 +316,7 @@ class DriverCore:
         """Step the plant one control period and publish the new state (or stop, or fall)."""
         if self.fallen or self.exit_code is not None:
             return
+        self.timing.tick(time.monotonic())
         self.state = self.plant.step(velocities)
         step = self.step
         if step % self._steps_per_s == 0:
@@ -293,14 +353,18 @@ class DriverCore:
         sim = (step - self._progress_step) * self.params.control_period
         rtf = sim / max(now - self._progress_wall, 1e-9)
         self._progress_wall, self._progress_step = now, step
+        t = self.timing.summary()
         self._log.info(
             f'sim_time={step * self.params.control_period:.3f} rtf={rtf:.2f} '
-            f'commands {self.counters.summary()}'
+            f'commands {self.counters.summary()} ticks {t["tick_rate_hz"]} Hz '
+            f'stale={t["stale_ticks"]} latency p50 {t["latency_p50_ms"]} ms '
+            f'p99 {t["latency_p99_ms"]} ms'
         )
 
     def publish_state(self, await_answer: bool = True) -> None:
         """Publish the current state; in lockstep, then await the command that answers it."""
         self._published_wall_ns = time.time_ns()
+        self.timing.published(self._published_wall_ns)
         self._out.publish_state(self.step * self.period_ns, self.state)
         self._published_at = time.monotonic()
         self.awaiting = await_answer and self.params.mode == 'lockstep'
@@ -315,6 +379,7 @@ class DriverCore:
             **{f'commands_{v.name.lower()}': str(n) for v, n in self.counters.by_verdict.items()},
             'commands_unexpected': str(self.counters.unexpected),
             'watchdog_tripped': str(self.watchdog_tripped).lower(),
+            **self.timing.summary(),
         }
         return DriverStatus(step * self.period_ns, self.fallen, values)
 
