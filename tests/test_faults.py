@@ -173,3 +173,51 @@ def test_a_restarted_controller_takes_over_without_a_jump_beyond_the_acceleratio
     assert np.all(steps <= limits * (1 + 1e-9)), steps.max(axis=0)
     restarts = [s for s in listener.states if s.trajectory_time == 0.0]
     assert len(restarts) >= 2  # the second controller started its reach over
+
+
+def test_a_killed_ik_node_in_realtime_stops_the_arm_and_a_new_one_takes_over_smoothly():
+    """Realtime mode, as on a robot: ik_node SIGKILLed mid-reach - the driver's watchdog (the
+    last line) zeroes the arm; a restarted ik_node starts from rest and ramps its commands
+    within the acceleration limits (no jump)."""
+    import signal
+
+    import numpy as np
+    from sensor_msgs.msg import JointState
+
+    limits = np.array([5.0, 5.0, 5.0, 5.0, 10.0, 10.0, 10.0])
+    ik_args = [*params('ik.yaml'), '-p', f'ik_node:arm_acceleration_limits:={limits.tolist()}']
+    ik_args += ['-p', 'ik_node:cmd_timeout:=0.1']
+    sim_args = [*params('sim.yaml'), '-p', 'sim_node:mode:=realtime']
+    sim_args += ['-p', 'sim_node:payload_mass:=5.0', '-p', 'sim_node:command_timeout:=0.1']
+    listener = Listener()
+    joints: list[JointState] = []
+    listener.node.create_subscription(JointState, '/joint_states', joints.append, QOS)
+    try:
+        with (
+            NodeProcess('fuzzypi_control', 'fuzzy_pi_node', params('fuzzy_pi.yaml')),
+            NodeProcess('fuzzypi_sim', 'sim_node', sim_args) as sim,
+        ):
+            first = NodeProcess('fuzzypi_control', 'ik_node', ik_args)
+            try:
+                wait_until(lambda: len(listener.commands) > 200, 90.0, 'the reach under way')
+                first.send(signal.SIGKILL)
+                first.wait(10.0)
+            finally:
+                first.stop()
+            killed_at = len(listener.commands)
+            wait_until(lambda: 'watchdog: no valid command' in sim.output(), 30.0, 'the watchdog')
+            seen = len(joints)
+            wait_until(lambda: len(joints) > seen + 50, 30.0, 'states after the watchdog')
+            arm = [joints[-1].name.index(j) for j in ('r_shoulder_pitch', 'r_elbow_pitch')]
+            resting = max(abs(joints[-1].velocity[i]) for i in arm)
+            with NodeProcess('fuzzypi_control', 'ik_node', ik_args) as second:
+                wait_until(
+                    lambda: len(listener.commands) > killed_at + 100, 90.0, 'the new ik_node'
+                )
+                assert second.alive() and sim.alive()
+    finally:
+        listener.close()
+    assert resting < 0.02, resting  # the arm came to rest without its IK
+    after = np.array(listener.commands[killed_at:])
+    steps = np.abs(np.diff(np.vstack([np.zeros(7), after]), axis=0)) / 0.004
+    assert np.all(steps <= limits * (1 + 1e-9)), steps.max(axis=0)  # from rest, ramped
