@@ -171,8 +171,10 @@ def test_a_restarted_controller_takes_over_without_a_jump_beyond_the_acceleratio
     assert len(q) >= 501
     steps = np.abs(np.diff(np.vstack([np.zeros(7), q]), axis=0)) / 0.004
     assert np.all(steps <= limits * (1 + 1e-9)), steps.max(axis=0)
-    restarts = [s for s in listener.states if s.trajectory_time == 0.0]
-    assert len(restarts) >= 2  # the second controller started its reach over
+    restarts = [  # the second controller started its reach over, at a later step
+        s for s in listener.states if s.trajectory_time == 0.0 and s.header.stamp.sec > 0
+    ]
+    assert restarts
 
 
 def test_a_killed_ik_node_in_realtime_stops_the_arm_and_a_new_one_takes_over_smoothly():

@@ -193,9 +193,7 @@ class IKStep:
             f"joint state at {stamp} ns after {self._last_state_stamp} ns: the driver's clock "
             f'started again; starting over'
         )
-        for store in (self._states, self._poses):
-            for old in [k for k in store if k > stamp]:
-                del store[old]
+        _forget_after(stamp, self._states, self._poses)
         self._awaiting_pose = {k for k in self._awaiting_pose if k <= stamp}
         self._last_state_stamp = self._last_cmd_stamp = -1
 
@@ -275,9 +273,7 @@ class ControllerStep:
             f"input at {ns} ns after step {self._last_ns} ns: the driver's clock started "
             f'again; the trajectory starts over'
         )
-        for store in (self._poses, self._momenta):
-            for old in [k for k in store if k > ns]:
-                del store[old]
+        _forget_after(ns, self._poses, self._momenta)
         self.controller.reset()
         self._last_ns = None
 
@@ -339,6 +335,13 @@ class ControlStep:
         velocity = [float(v) for v in out.velocity]
         answer = self.ik.command(stamp, self.ik.world_frame, velocity, (0.0, 0.0, 0.0))
         return StepResult(T, out, answer)
+
+
+def _forget_after(stamp: int, *stores: dict) -> None:
+    """Drop what a restarted driver's old run left: every entry stamped after ``stamp``."""
+    for store in stores:
+        for old in [k for k in store if k > stamp]:
+            del store[old]
 
 
 def _remember(store: OrderedDict, stamp: int, value: Any) -> None:
