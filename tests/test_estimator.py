@@ -188,6 +188,20 @@ def test_an_older_stamp_is_refused_and_unpaired_inputs_are_bounded(standing):
     assert step.unpaired == 4 and len(step._states) == 3
 
 
+def test_a_driver_whose_clock_starts_again_is_followed_from_its_new_first_state(standing):
+    step = make_step()
+    for k in range(4):
+        feed(step, k, standing[k])
+    with pytest.raises(RejectedInputError, match='older'):
+        feed(step, 2, standing[2])  # a late message, not a restart
+    again = feed(step, 0, standing[1])  # step 0 again: the feet are anchored anew
+    fresh = feed(make_step(), 0, standing[1])
+    assert step.restarts == 1
+    assert np.array_equal(again.position, fresh.position)
+    assert np.array_equal(again.angular_momentum, fresh.angular_momentum)
+    assert feed(step, 1, standing[2]) is not None
+
+
 @pytest.mark.parametrize(
     ('overrides', 'key'),
     [

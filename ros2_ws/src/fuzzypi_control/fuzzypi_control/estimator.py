@@ -66,6 +66,7 @@ from typing import Any, NamedTuple, NoReturn
 import numpy as np
 from fuzzypi_common.parameters import RobotParameters, param, parse
 
+from fuzzypi_control.control_step import clock_restarted
 from fuzzypi_control.errors import ConfigError, RejectedInputError
 
 ROOT_JOINT = 'root_joint'  # Pinocchio's name for the free-flyer joint it adds
@@ -309,15 +310,19 @@ class EstimatorStep:
 
     ``joint_state`` / ``imu`` return the estimate once both halves of a stamp are in (None
     otherwise). A stamp older than the last estimated one is refused; the same stamp again (a
-    driver re-sending a step) is recomputed. Refused inputs are counted in ``rejected`` under
-    their reason and raise ``RejectedInputError``; unpaired ones beyond ``max_pending`` per topic
-    are dropped and counted in ``unpaired``."""
+    driver re-sending a step) is recomputed; a driver whose clock started again
+    (``control_step.clock_restarted``: a restarted simulator) is followed from its new first
+    state, the feet anchored anew, as ik_node and fuzzy_pi_node start over (``restarts``).
+    Refused inputs are counted in ``rejected`` under their reason and raise
+    ``RejectedInputError``; unpaired ones beyond ``max_pending`` per topic are dropped and
+    counted in ``unpaired``."""
 
     estimator: TorsoEstimator
     imu_frame: str
     max_pending: int = 20
     rejected: Counter[str] = field(default_factory=Counter)
     unpaired: int = 0
+    restarts: int = 0
     _states: dict[int, tuple] = field(default_factory=dict)
     _imus: dict[int, tuple] = field(default_factory=dict)
     _last_ns: int = -1
@@ -347,6 +352,13 @@ class EstimatorStep:
         raise RejectedInputError(reason)
 
     def _arrive(self, stamp: int, store: dict, value: tuple) -> Estimate | None:
+        if clock_restarted(stamp, self._last_ns if self._last_ns >= 0 else None):
+            self.restarts += 1
+            for pending in (self._states, self._imus):
+                for old in [k for k in pending if k > stamp]:
+                    del pending[old]
+            self._last_ns = -1
+            self.estimator.anchors = None
         if stamp < self._last_ns:
             self._refuse(f'input older than the last estimate ({stamp} ns < {self._last_ns} ns)')
         store[stamp] = value

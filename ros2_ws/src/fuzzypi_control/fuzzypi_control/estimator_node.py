@@ -96,6 +96,7 @@ class EstimatorNode(Node):
         )
 
     def _answer(self, stamp: int, arrive, *args) -> None:
+        restarts = self.core.restarts
         try:
             estimate = arrive(*args)
         except RejectedInputError as exc:
@@ -104,6 +105,12 @@ class EstimatorNode(Node):
                 throttle_duration_sec=1.0,
             )
             return
+        finally:
+            if self.core.restarts != restarts:
+                self.get_logger().warning(
+                    f"input at {stamp} ns: the driver's clock started again; the feet are "
+                    f'anchored anew at its next state'
+                )
         if estimate is not None:
             self._pub_pose.publish(pose_message(stamp, estimate, self.frame_id))
             self._pub_momentum.publish(momentum_message(stamp, estimate, self.frame_id))
