@@ -82,6 +82,7 @@ def run() -> list[BenchResult]:
         return statistics.median(s[i] for s in samples)
 
     split = _split(case)
+    clear_settle_cache()  # the benchmarks after this one (bench_graph's batch run) start cold
     where = (
         f'per control step, CPU: stepping {split["stepping"]:.0f} us, plant Python '
         f'{split["plant"]:.0f} us, control step {split["control"]:.0f} us, runner '
