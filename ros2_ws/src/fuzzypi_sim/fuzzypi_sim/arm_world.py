@@ -30,7 +30,6 @@ configuration and commands give bit-identical states.
 
 from __future__ import annotations
 
-import contextlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -42,6 +41,7 @@ from fuzzypi_common.paths import resolve_path
 
 from fuzzypi_sim.config import GRAVITY
 from fuzzypi_sim.errors import CommandError, ModelError, SimConfigError
+from fuzzypi_sim.model import PhysicsClient
 from fuzzypi_sim.state import WorldState
 
 PACKAGE = 'fuzzypi_sim'
@@ -61,7 +61,7 @@ class ArmWorldConfig:
         return parse(cls, values, SimConfigError)
 
 
-class ArmWorld:
+class ArmWorld(PhysicsClient):
     """The fixed-base arm plant; see the module docstring."""
 
     def __init__(self, robot: RobotParameters, config: ArmWorldConfig) -> None:
@@ -81,12 +81,7 @@ class ArmWorld:
         self._path = resolve_path(robot.urdf_path, PACKAGE)
         if not self._path.is_file():
             raise ModelError(f'urdf_path: {self._path} does not exist')
-        self._client = pb.connect(pb.DIRECT)
-        try:
-            self.reset()
-        except Exception:
-            self.close()
-            raise
+        super().__init__()
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any]) -> ArmWorld:
@@ -96,16 +91,8 @@ class ArmWorld:
 
     def reset(self) -> WorldState:
         """A fresh world with the arm in ``initial_arm``, at rest; the state of step 0."""
-        cfg, c = self.config, self._client
-        pb.resetSimulation(physicsClientId=c)
-        pb.setGravity(0, 0, -GRAVITY, physicsClientId=c)
-        pb.setPhysicsEngineParameter(
-            fixedTimeStep=cfg.physics_step,
-            numSubSteps=0,
-            numSolverIterations=cfg.solver_iterations,
-            deterministicOverlappingPairs=1,
-            physicsClientId=c,
-        )
+        cfg = self.config
+        c = self.fresh_physics(cfg.physics_step, cfg.solver_iterations)
         try:
             self.body = pb.loadURDF(
                 str(self._path),
@@ -244,22 +231,6 @@ class ArmWorld:
     def client(self) -> int:
         """The PyBullet client id (for tests that read the world directly)."""
         return self._client
-
-    def close(self) -> None:
-        if self._client is not None and self._client >= 0:
-            with contextlib.suppress(pb.error):
-                pb.disconnect(physicsClientId=self._client)
-            self._client = -1
-
-    def __enter__(self) -> ArmWorld:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def __del__(self) -> None:
-        with contextlib.suppress(Exception):  # interpreter shutdown
-            self.close()
 
 
 def _quaternion_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -21,7 +22,7 @@ import numpy as np
 import pybullet as pb
 from fuzzypi_common.paths import resolve_path
 
-from fuzzypi_sim.config import LOWER_BODY, WorldConfig
+from fuzzypi_sim.config import GRAVITY, LOWER_BODY, WorldConfig
 from fuzzypi_sim.errors import ModelError, SimConfigError
 
 PACKAGE = 'fuzzypi_sim'
@@ -208,3 +209,50 @@ def joint_tables(infos: Sequence[tuple], base_name: str, cfg: WorldConfig) -> Jo
         upper_body=upper_body,
         implicit=implicit,
     )
+
+
+class PhysicsClient:
+    """A world's own PyBullet client (one per world: worlds never share physics): connected at
+    construction, ``reset()`` called at once (a failure disconnects again), closed with the
+    world (``close()``, a context manager, or at garbage collection)."""
+
+    def __init__(self) -> None:
+        self._client = pb.connect(pb.DIRECT)
+        try:
+            self.reset()
+        except Exception:
+            self.close()
+            raise
+
+    def reset(self) -> object:  # the subclass builds its world here
+        raise NotImplementedError
+
+    def fresh_physics(self, physics_step: float, solver_iterations: int) -> int:
+        """Empty the world and set the fixed step and solver (deterministic); the client id."""
+        c = self._client
+        pb.resetSimulation(physicsClientId=c)
+        pb.setGravity(0, 0, -GRAVITY, physicsClientId=c)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=physics_step,
+            numSubSteps=0,
+            numSolverIterations=solver_iterations,
+            deterministicOverlappingPairs=1,
+            physicsClientId=c,
+        )
+        return c
+
+    def close(self) -> None:
+        if self._client is not None and self._client >= 0:
+            with contextlib.suppress(pb.error):
+                pb.disconnect(physicsClientId=self._client)
+            self._client = -1
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        with contextlib.suppress(Exception):  # interpreter shutdown
+            self.close()

@@ -86,7 +86,6 @@ per reset; the same config and the same commands give bit-identical states.
 from __future__ import annotations
 
 import atexit
-import contextlib
 import hashlib
 import math
 import os
@@ -102,7 +101,7 @@ import pybullet as pb
 
 from fuzzypi_sim.config import GRAVITY, WorldConfig
 from fuzzypi_sim.errors import CommandError, ModelError
-from fuzzypi_sim.model import joint_tables, model_urdf_text
+from fuzzypi_sim.model import PhysicsClient, joint_tables, model_urdf_text
 from fuzzypi_sim.momentum import link_bodies, momentum_about
 from fuzzypi_sim.state import WorldState
 
@@ -186,32 +185,19 @@ def _block(indices: np.ndarray) -> tuple:
     return (i, i) if isinstance(i, slice) else np.ix_(i, i)
 
 
-class HumanoidWorld:
+class HumanoidWorld(PhysicsClient):
     """The simulated humanoid; see the module docstring for the API and the physics."""
 
     def __init__(self, config: WorldConfig) -> None:
         self.config = config
-        self._client = pb.connect(pb.DIRECT)
         self._urdf_file: str | None = None
-        try:
-            self.reset()
-        except Exception:
-            self.close()
-            raise
+        super().__init__()
 
     # ---- construction -------------------------------------------------------------------------
     def reset(self) -> WorldState:
         """Rebuild a fresh world in the initial stance; return the state of step 0."""
-        cfg, c = self.config, self._client
-        pb.resetSimulation(physicsClientId=c)
-        pb.setGravity(0, 0, -GRAVITY, physicsClientId=c)
-        pb.setPhysicsEngineParameter(
-            fixedTimeStep=cfg.physics_step,
-            numSubSteps=0,
-            numSolverIterations=cfg.solver_iterations,
-            deterministicOverlappingPairs=1,
-            physicsClientId=c,
-        )
+        cfg = self.config
+        c = self.fresh_physics(cfg.physics_step, cfg.solver_iterations)
         plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
         self._ground = pb.createMultiBody(0, plane, physicsClientId=c)
         pb.changeDynamics(self._ground, -1, lateralFriction=cfg.friction, physicsClientId=c)
@@ -589,20 +575,7 @@ class HumanoidWorld:
         return list(self._upper_body)
 
     def close(self) -> None:
-        if self._client is not None and self._client >= 0:
-            with contextlib.suppress(pb.error):
-                pb.disconnect(physicsClientId=self._client)
-            self._client = -1
+        super().close()
         if self._urdf_file is not None:
             Path(self._urdf_file).unlink(missing_ok=True)
             self._urdf_file = None
-
-    def __enter__(self) -> HumanoidWorld:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def __del__(self) -> None:
-        with contextlib.suppress(Exception):  # interpreter shutdown
-            self.close()
