@@ -160,20 +160,17 @@ REALISM = (
     'push_duration',
     'payload_pickup_time',
 )
-# Realism that acts only after step 0: the settled stance of step 0 does not depend on it.
+# Realism that acts only after step 0 (the settled stance of step 0 does not depend on it), and
+# the fall thresholds (read only while stepping).
+SHAPES_THE_STANCE = (  # realism the settled stance of step 0 depends on
+    'arm_bandwidth_scale',
+    'arm_torque_scale',
+    'lower_body_stiffness_scale',
+    'lower_body_damping_scale',
+    'payload_pickup_time',
+)
 AFTER_STEP_0 = (
-    'encoder_noise',
-    'encoder_counts',
-    'gyro_noise',
-    'accel_noise',
-    'gyro_bias',
-    'accel_bias',
-    'noise_seed',
-    'transport_delay',
-    'push_force',
-    'push_direction',
-    'push_start',
-    'push_duration',
+    *(name for name in REALISM if name not in SHAPES_THE_STANCE),
     'fall_tilt',
     'fall_height',
 )
