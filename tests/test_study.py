@@ -124,6 +124,16 @@ def test_pareto_front_and_the_choice_of_several_objectives(tmp_path):
         study.load_study(_write(tmp_path, lambda d: (two_objectives(d), d.pop('select'))))
 
 
+def test_a_study_extends_another_and_a_null_removes_a_key():
+    ideal = study.load_study(ROOT / 'config' / 'studies' / 'ideal.yaml')
+    default = study.load_study(STUDY)
+    assert ideal.name == 'ideal' and ideal.realism == {} and default.realism
+    assert ideal.families == default.families and ideal.test == default.test
+    assert (ideal.seed, ideal.trials, ideal.objectives) == (
+        default.seed, default.trials, default.objectives
+    )  # fmt: skip
+
+
 def _write(tmp_path: Path, mutate) -> Path:
     doc = yaml.safe_load(STUDY.read_text())
     mutate(doc)

@@ -3,7 +3,7 @@
 # of any gain is the torso-momentum input's? Read by fuzzypi_experiments.study (its docstring has
 # the method); results in results/study/default/. Sized to finish within 20 min on a 2-core
 # machine: 6 families x 16 trials x 14 s of training runs, then 8 controllers x 3 test scenarios
-# x 5 seeds (~2300 s of sim time at ~0.5 s of one core per sim second).
+# x 5 seeds: ~2100 s of sim time at ~0.42 s of one core per sim second (measured), ~15 min of CPU.
 name: default
 description: >
   Six controller families (PI, Fuzzy-PI and the error-only Fuzzy-PI, each without and with
@@ -63,7 +63,10 @@ test:
   scenarios:
     - config/scenarios/reach_fast_5kg.yaml   # 6 s: fast reach with the paper's tool
     - config/scenarios/weak_arm_8kg.yaml     # 7 s: heavy lift, slow and weak arm
-    - config/scenarios/push_reach_5kg.yaml   # 10 s: the paper's reach, a shove on the torso
+    - config/scenarios/lateral_fast_6kg.yaml # 6 s: fast lateral moves, heavy load
+  # Not push_reach_5kg: on these legs (0.6 stiffness) its 60 N shove topples the robot at ~9.1 s
+  # whatever the controller (all 8 controllers, 5 seeds each, in a first run of this study), and
+  # the fall's motion then dominates every metric of the run.
   seeds: [11, 12, 13, 14, 15]  # the same for every controller: paired
   bootstrap: 10000             # resamples of the 95 % intervals
 

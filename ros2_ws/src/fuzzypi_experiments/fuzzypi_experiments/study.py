@@ -80,7 +80,7 @@ KNOBS = {
 TOP_KEYS = {
     'name', 'description', 'seed', 'budget', 'objectives', 'select', 'feasibility', 'realism',
     'train', 'test', 'families', 'baselines', 'comparisons', 'report_metrics', 'quick',
-    'duration', 'search_spaces',
+    'duration', 'search_spaces', 'extends',
 }  # fmt: skip
 
 
@@ -312,6 +312,14 @@ def load_study(
     unknown = set(doc) - TOP_KEYS
     if unknown:
         raise StudyError(f'{where}: unknown key(s) {sorted(unknown)}; known: {sorted(TOP_KEYS)}')
+    if doc.get('extends'):  # another study file under this one (a null value removes a key)
+        base = Path(str(doc['extends']))
+        base = base if base.is_absolute() or base.exists() else resolve_path(base, PACKAGE)
+        try:
+            parent = yaml.safe_load(base.read_text())
+        except (OSError, yaml.YAMLError) as exc:
+            raise StudyError(f'{where}: extends: cannot read {base}: {exc}') from exc
+        doc = _merge(parent, {k: v for k, v in doc.items() if k != 'extends'})
     quick_doc = doc.get('quick') or {}
     if quick:
         if not quick_doc:
@@ -855,6 +863,12 @@ def run_study(
 
     remaining = total_trials - counts()
     progress.plan(remaining * train_s, remaining * len(train))
+    # the evaluation's runs, planned now for the ETA (corrected once they are known)
+    eval_planned = (
+        len(cfg.controllers) * sum(s.duration for s in test),
+        len(cfg.controllers) * len(test),
+    )
+    progress.plan(*eval_planned)
     while True:
         round_jobs: list[Job] = []
         pending: dict[tuple[str, int], dict] = {}
@@ -919,8 +933,10 @@ def run_study(
         else:
             values = {}
         eval_jobs.extend(jobs_of(family, None, values, test))
-    fresh = [j for j in eval_jobs if j.key not in cache]
-    progress.plan(sum(j.scenario.duration for j in fresh), len(fresh))
+    fresh = {j.key: j for j in eval_jobs if j.key not in cache}.values()
+    progress.plan(
+        sum(j.scenario.duration for j in fresh) - eval_planned[0], len(fresh) - eval_planned[1]
+    )
     progress.detail = f'{len(eval_jobs)} test runs'
     rows_by_job: dict[int, dict] = {}
     index = {id(j): i for i, j in enumerate(eval_jobs)}
@@ -1038,7 +1054,7 @@ def main(argv: list[str] | None = None) -> int:
           f'{len(cfg.baselines)} baselines, on {where}; results in {out}', flush=True)  # fmt: skip
     try:
         result = run_study(cfg, out, executor, args.storage, lambda s: print(s, flush=True))
-    except StudyInterruptedError:
+    except (StudyInterruptedError, KeyboardInterrupt):
         print(
             f'study: interrupted; finished trials and runs are kept in {out}, '
             'run the same command again to resume',

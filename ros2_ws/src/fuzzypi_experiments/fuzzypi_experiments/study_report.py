@@ -474,9 +474,9 @@ def answer(entry: Mapping) -> str:
             )
         else:
             parts.append(
-                f"Of {a}'s gain over {c} on the objective, the step {b} -> {a} brings "
-                f'{100 * s["share"]:.0f} % (95 % interval {100 * s["lo"]:.0f} to '
-                f'{100 * s["hi"]:.0f} %).'
+                f"Of {a}'s gain over {c} on the objective, the step {b} -> {a} accounts for "
+                f'{100 * s["share"]:+.0f} % (95 % interval {100 * s["lo"]:+.0f} to '
+                f'{100 * s["hi"]:+.0f} %; negative: {b} alone gains more).'
             )
     return ' '.join(parts)
 
