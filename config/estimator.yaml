@@ -62,3 +62,8 @@ estimator_node:
     payload_radius: 0.05                # m
     # Inputs of one topic kept while their partner of the same stamp is awaited.
     max_pending: 20
+    # /joint_states and /imu/torso are subscribed once /torso/pose and /torso/angular_momentum
+    # each have this many matched subscribers, so a lockstep driver (which waits for a
+    # subscriber on /imu/torso) starts only when the first estimate has somewhere to go.
+    # run_experiment.sh asks 2: the controller side and the recorder.
+    min_subscribers: 1

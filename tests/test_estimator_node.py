@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import subprocess
+from collections import Counter
 
 import numpy as np
 import pytest
@@ -23,6 +24,7 @@ from fuzzypi_sim.config import WorldConfig
 from fuzzypi_sim.world import HumanoidWorld
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from graph import ROOT, RUN_NODE, NodeProcess, wait_until
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from test_sim_node import QOS, Peer, driver_args, step_of
 
@@ -33,6 +35,16 @@ ESTIMATOR = ['--ros-args', *ROBOT, '--params-file', 'config/estimator.yaml']
 IK = ['--ros-args', *ROBOT, '--params-file', 'config/ik.yaml']
 CONTROLLER = ['--ros-args', *ROBOT, '--params-file', 'config/fuzzy_pi.yaml']
 PERIOD_NS = 4_000_000
+TORSO = ('pose', 'angular_momentum')
+DEEP = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+TOPICS = {
+    '/joint_states': JointState,
+    '/torso/pose': PoseStamped,
+    '/torso/angular_momentum': Vector3Stamped,
+    '/truth/torso/pose': PoseStamped,
+    '/truth/torso/angular_momentum': Vector3Stamped,
+    '/fuzzy_pi/state': FuzzyPIState,
+}
 
 
 class ChainPeer(Peer):
@@ -40,18 +52,16 @@ class ChainPeer(Peer):
 
     def __init__(self) -> None:
         super().__init__(policy=None)
-        self.truth_poses: list[PoseStamped] = []
-        self.truth_momenta: list[Vector3Stamped] = []
-        self.states: list[FuzzyPIState] = []
-        n = self.node
-        n.create_subscription(PoseStamped, '/truth/torso/pose', self.truth_poses.append, QOS)
-        n.create_subscription(
-            Vector3Stamped, '/truth/torso/angular_momentum', self.truth_momenta.append, QOS
-        )
-        n.create_subscription(FuzzyPIState, '/fuzzy_pi/state', self.states.append, QOS)
+        # Deep queues: a test process spinning on a loaded machine must not lose a step.
+        self.got: dict[str, list] = {topic: [] for topic in TOPICS}
+        for topic, kind in TOPICS.items():
+            self.node.create_subscription(kind, topic, self.got[topic].append, DEEP)
 
     def publishers_of(self, topic: str) -> set[str]:
         return {info.node_name for info in self.node.get_publishers_info_by_topic(topic)}
+
+    def by_step(self, topic: str) -> dict[int, object]:
+        return {step_of(m): m for m in self.got[topic]}
 
 
 def vectors(msgs) -> np.ndarray:
@@ -65,7 +75,8 @@ def positions(msgs) -> np.ndarray:
 def test_the_controller_chain_runs_on_a_driver_that_publishes_only_the_contract():
     """mock_driver with torso_state estimator: nothing on /torso/* from the driver; the driver
     waits for the estimator before step 0; then ik_node and fuzzy_pi_node run on the estimate,
-    every step answered once."""
+    every step answered once (a step the driver re-sends, the lockstep's resend on a slow
+    start, gets one estimate more and its second answer is counted as unexpected)."""
     driver = driver_args(
         torso_state='estimator', stop_after=0.4, payload_mass=5.0, lockstep_min_subscribers=2
     )
@@ -78,30 +89,48 @@ def test_the_controller_chain_runs_on_a_driver_that_publishes_only_the_contract(
         wait_until(lambda: 'waiting for' in mock.output(), 60, 'the driver to wait')
         peer.spin_until(lambda: 'estimator_node' in mock.output(), 30, 'the estimator wanted')
         peer.drain(1.0)
-        assert peer.joint_states == [] and mock.alive()  # no step 0 without the estimator
+        assert peer.got['/joint_states'] == [] and mock.alive()  # no step 0 without it
+        # min_subscribers 3: this test's two subscriptions of each output and the consumer's.
         args = [*ESTIMATOR, '-p', 'estimator_node:payload_mass:=5.0']
+        args += ['-p', 'estimator_node:min_subscribers:=3']
         with NodeProcess('fuzzypi_control', 'estimator_node', args) as estimator:
-            peer.spin_until(lambda: len(peer.states) > 10, 60, 'the chain to step')
-            assert peer.publishers_of('/torso/pose') == {'estimator_node'}
-            assert peer.publishers_of('/torso/angular_momentum') == {'estimator_node'}
-            peer.spin_until(lambda: not mock.alive(), 120, 'mock_driver to finish')
+            for topic in ('/torso/pose', '/torso/angular_momentum'):
+                peer.spin_until(
+                    lambda t=topic: peer.publishers_of(t) == {'estimator_node'},
+                    30,
+                    f'estimator_node, and only it, on {topic}',
+                )
+            try:
+                peer.spin_until(lambda: not mock.alive(), 120, 'mock_driver to finish')
+            except AssertionError as exc:
+                raise AssertionError(f'{exc}\n{estimator.output()}\n{mock.output()}') from None
             peer.drain()
             assert estimator.alive(), estimator.output()
         log = mock.output()
     assert mock.proc.returncode == 0, log
-    assert 'ok=101' in log and 'unexpected=0' in log, log
-    steps = list(range(101))
-    for msgs in (peer.joint_states, peer.poses, peer.momenta, peer.truth_momenta, peer.states):
-        assert [step_of(m) for m in msgs] == steps
+    resent = log.count('publishing it again')
+    assert 'ok=101' in log and f'unexpected={resent}' in log, log
+    # Every state the driver published (each once, or again when re-sent) got one estimate
+    # with its stamp, and the controller answered on it.
+    sent = Counter(step_of(m) for m in peer.got['/joint_states'])
+    assert sorted(sent) == list(range(101)) and sum(sent.values()) == 101 + resent
+    for topic in TOPICS:
+        assert Counter(step_of(m) for m in peer.got[topic]) == sent, topic
     # The mock's torso stands still: its truth is the arm's momentum alone, which the estimator
     # (a zero gyro, still legs) reproduces; the pose is the IMU's orientation and the legs'.
-    np.testing.assert_allclose(vectors(peer.momenta), vectors(peer.truth_momenta), atol=1e-12)
-    assert np.abs(vectors(peer.truth_momenta)[:, 1]).max() > 1e-3  # the arm did move
-    estimated = positions(peer.poses)
+    estimate, truth = (
+        peer.by_step('/torso/angular_momentum'),
+        peer.by_step('/truth/torso/angular_momentum'),
+    )
+    steps = sorted(sent)
+    momentum = vectors([truth[k] for k in steps])
+    np.testing.assert_allclose(vectors([estimate[k] for k in steps]), momentum, atol=1e-12)
+    assert np.abs(momentum[:, 1]).max() > 1e-3  # the arm did move
+    estimated = positions(peer.got['/torso/pose'])
     assert np.ptp(estimated, axis=0).max() < 1e-12  # legs still: the torso does not move
     # The mock stands its torso at a rounded height (torso_position, 1.09 m); the legs put it
     # where the joint angles and the ground do.
-    assert abs(estimated[0, 2] - positions(peer.truth_poses)[0, 2]) < 0.01
+    assert abs(estimated[0, 2] - positions(peer.got['/truth/torso/pose'])[0, 2]) < 0.01
 
 
 def world_messages(k: int, state, frame: str = 'torso') -> tuple[JointState, Imu]:
@@ -207,14 +236,19 @@ def test_a_bad_configuration_exits_2_naming_it(package, executable, args, messag
 
 
 def test_in_truth_mode_the_driver_publishes_its_truth_on_both():
-    with ChainPeer() as peer, NodeProcess('fuzzypi_sim', 'mock_driver', driver_args()) as mock:
+    with ChainPeer() as peer, NodeProcess('fuzzypi_sim', 'mock_driver', driver_args()):
         peer.policy = lambda k: [0.2] * 7
-        peer.spin_until(lambda: not mock.alive() or len(peer.momenta) > 20, 60, 'steps')
+
+        def steps() -> list[int]:  # those the test saw on all four topics
+            seen = [set(peer.by_step(f'{p}/torso/{t}')) for p in ('', '/truth') for t in TORSO]
+            return sorted(set.intersection(*seen))
+
+        peer.spin_until(lambda: len(steps()) > 20, 60, '20 steps on all four topics')
         peer.drain(0.5)
-    n = min(len(peer.momenta), len(peer.truth_momenta), len(peer.poses), len(peer.truth_poses))
-    assert n > 20
-    assert np.array_equal(vectors(peer.momenta[:n]), vectors(peer.truth_momenta[:n]))
-    assert np.array_equal(positions(peer.poses[:n]), positions(peer.truth_poses[:n]))
+    seen = steps()
+    for topic, values in (('angular_momentum', vectors), ('pose', positions)):
+        contract, truth = peer.by_step(f'/torso/{topic}'), peer.by_step(f'/truth/torso/{topic}')
+        assert np.array_equal(values([contract[k] for k in seen]), values([truth[k] for k in seen]))
 
 
 @pytest.mark.slow

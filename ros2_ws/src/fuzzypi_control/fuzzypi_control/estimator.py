@@ -108,6 +108,9 @@ class EstimatorParameters:
     )
     payload_radius: float = param(0.05, 'tool sphere radius [m]', above=0.0)
     max_pending: int = param(20, 'unpaired inputs kept per topic', minimum=1, read_only=True)
+    min_subscribers: int = param(
+        1, 'matched subscribers each output needs before the inputs are subscribed', minimum=1
+    )
 
     def __post_init__(self) -> None:
         if not self.feet or len(set(self.feet)) != len(self.feet) or not all(self.feet):

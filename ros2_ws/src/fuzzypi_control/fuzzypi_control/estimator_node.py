@@ -11,7 +11,10 @@ fuzzy_pi_node consume. What it runs with is latched on ``~/effective_parameters`
 A step re-sent with the same stamp is recomputed (the same numbers), so a lockstep driver's
 resend still gets one answer per state. A refused input (an older stamp, missing joints or
 velocities, NaN, a zero quaternion, a foreign IMU frame) is counted and logged (throttled) and
-gets no estimate: the node does not invent a torso state it cannot vouch for.
+gets no estimate: the node does not invent a torso state it cannot vouch for. The inputs are
+subscribed only once ``/torso/pose`` and ``/torso/angular_momentum`` each have
+``min_subscribers`` matched subscribers (a lockstep driver, waiting for a subscriber on
+``/imu/torso``, then starts when the whole chain is there).
 Parameters: config/robot.yaml (the robot) and config/estimator.yaml (schema
 ``estimator.EstimatorParameters``), all read at start: the feet are anchored at the first state.
 """
@@ -22,6 +25,7 @@ from fuzzypi_common.parameters import RobotParameters, names
 from fuzzypi_common.qos import CONTRACT_QOS
 from fuzzypi_common.stamps import header_ns, set_stamp
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 
@@ -67,8 +71,11 @@ class EstimatorNode(Node):
             Vector3Stamped, '/torso/angular_momentum', CONTRACT_QOS
         )
         EffectiveParameters(self).publish(self.values, {'urdf_path': urdf})
-        self.create_subscription(JointState, '/joint_states', self._on_joint_state, CONTRACT_QOS)
-        self.create_subscription(Imu, '/imu/torso', self._on_imu, CONTRACT_QOS)
+        # The inputs are subscribed once every output has its subscribers: a lockstep driver
+        # waits for the estimator on /imu/torso, so it starts only when the estimate of its
+        # first state has somewhere to go. Wall clock: on sim time no /clock comes before it.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._waiting = self.create_timer(0.1, self._subscribe_when_heard, clock=steady)
         self.add_on_set_parameters_callback(
             lambda params: validate_changes(params, self.values, START_ONLY, lambda _: None)[0]
         )
@@ -78,6 +85,23 @@ class EstimatorNode(Node):
             f'{list(p.feet)} anchored at {list(p.anchor_xy)} m, ground z {p.ground_height} m, '
             f'payload {p.payload_mass} kg'
         )
+
+    def _subscribe_when_heard(self) -> None:
+        n = self.core.estimator.params.min_subscribers
+        missing = [
+            pub.topic_name
+            for pub in (self._pub_pose, self._pub_momentum)
+            if pub.get_subscription_count() < n
+        ]
+        if missing:
+            self.get_logger().info(
+                f'waiting for {n} subscriber(s) on {", ".join(missing)}', throttle_duration_sec=2.0
+            )
+            return
+        self._waiting.cancel()
+        self.create_subscription(JointState, '/joint_states', self._on_joint_state, CONTRACT_QOS)
+        self.create_subscription(Imu, '/imu/torso', self._on_imu, CONTRACT_QOS)
+        self.get_logger().info('outputs matched: estimating from /joint_states and /imu/torso')
 
     def _on_joint_state(self, msg: JointState) -> None:
         stamp = header_ns(msg)

@@ -180,6 +180,7 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
         estimator = ['--ros-args', '--params-file', 'config/robot.yaml']
         estimator += ['--params-file', 'config/estimator.yaml']
         estimator += ['-p', f'estimator_node:payload_mass:={run.case.payload_mass}']
+        estimator += ['-p', 'estimator_node:min_subscribers:=2']  # its consumer and the recorder
         nodes.append(('estimator', 'fuzzypi_control', 'estimator_node', estimator))
     if experiment.view:
         view = ['--ros-args', *scene_files]
