@@ -33,6 +33,16 @@ estimator:
     - /truth/torso/angular_momentum
     - /estimator_node/effective_parameters  # latched: what the estimator ran with
 
+# Beyond the paper, the fair baseline: the PI and the Fuzzy-PI tuned with the same budget by the
+# default study (make study, config/studies/default.yaml, README: Studies), read from their
+# committed parameter files (so the demo does not rerun the study) and run in both conditions as
+# the paper's controllers are (fuzzy_pi_node --params-file <file> after fuzzy_pi.yaml), to
+# bags/<condition>_<name>/. The report sets them beside the paper's PI and Fuzzy-PI. {} (or
+# run_experiment.sh --no-tuned) runs none.
+tuned:
+  tuned_pi: config/tuned/pi.yaml
+  tuned_fuzzy_pi: config/tuned/fuzzy_pi.yaml
+
 # Table 2 of the paper [m], shown beside ours in results/.
 paper_table2:
   no_mass: {pi: {x: 0.04701, y: 0.01897, z: 0.12726}, fuzzy_pi: {x: 0.03549, y: 0.01567, z: 0.11043}}

@@ -65,7 +65,8 @@ def test_the_tuned_runs_of_the_experiment_file_use_committed_parameter_files():
     file in the checkout, and the paper's cases are unchanged by it."""
     experiment = yaml.safe_load((ROOT / 'config' / 'experiment.yaml').read_text())
     cases = tuned_cases(experiment)
-    assert {c.controller for c in cases} == set(experiment.get('tuned') or {})
+    assert {c.controller for c in cases} == {'tuned_pi', 'tuned_fuzzy_pi'}
+    assert len(cases) == 2 * len(experiment['conditions'])
     for case in cases:
         (file,) = case.params_files
         assert (ROOT / file).is_file() and not file.startswith('/'), file

@@ -436,7 +436,7 @@ def _tuned_values(ours: dict, tuned: dict, conditions: list[str]) -> dict:
     values = {
         'tuned_rows': rows,
         'no_tuned': not rows,
-        'tuned_columns': ' | '.join(f'{k} (tuned)' for k in names),
+        'tuned_columns': ' | '.join(names),
         'tuned_rule': ' --- |' * len(names),
         'tuned_files': ', '.join(f'`{f}`' for f in (tuned.get('files') or {}).values()),
         'tuned_counts': False,
