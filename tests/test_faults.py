@@ -44,6 +44,10 @@ class Listener:
         self._stop = False
         self._thread.start()
 
+    def sees(self, *topics: str) -> bool:
+        """Whether the graph shows a publisher on each of ``topics`` to this listener."""
+        return all(self.node.count_publishers(t) >= 1 for t in topics)
+
     def _spin(self) -> None:
         while not self._stop:
             self.executor.spin_once(timeout_sec=0.05)
@@ -117,14 +121,16 @@ def test_a_killed_recorder_leaves_the_graph_running_and_its_bag_recoverable(tmp_
         ):
             sim_args = [*params('sim.yaml'), '-p', 'sim_node:stop_after:=1.6']
             sim_args += ['-p', 'sim_node:lockstep_min_subscribers:=2']  # the recorder too
+            wait_until(lambda: listener.sees('/arm_controller/commands'), 60.0, 'the IK')
             with NodeProcess('fuzzypi_sim', 'sim_node', sim_args) as sim:
                 wait_until(lambda: len(listener.commands) > 150, 60.0, 'the run under way')
                 recorder.send(signal.SIGKILL)  # no finalising, no metadata.yaml
                 wait_until(lambda: not sim.alive(), 120.0, 'the sim to finish without it')
                 assert sim.proc.returncode == 0, sim.output()  # the graph did not notice
+                sim_log = sim.output()
     finally:
         listener.close()
-    assert len(listener.commands) == 401  # every step of the 1.6 s answered
+    assert 'ok=401' in sim_log and 'unexpected=0' in sim_log  # every step of 1.6 s answered
     assert not (bag / 'metadata.yaml').exists()
     fixed = subprocess.run(
         [str(RUN_NODE), 'fuzzypi_bag', 'bag_recover', str(bag)],
@@ -154,6 +160,11 @@ def test_a_restarted_controller_takes_over_without_a_jump_beyond_the_acceleratio
     controllers = [NodeProcess('fuzzypi_control', 'fuzzy_pi_node', params('fuzzy_pi.yaml'))]
     try:
         with NodeProcess('fuzzypi_control', 'ik_node', ik_args) as ik:
+            wait_until(
+                lambda: listener.sees('/arm_controller/commands', '/fuzzy_pi/state'),
+                60.0,
+                'the controller side on the graph',
+            )
             with NodeProcess('fuzzypi_sim', 'sim_node', sim_args) as sim:
                 wait_until(lambda: len(listener.commands) > 250, 60.0, 'the reach under way')
                 assert controllers[0].stop() == 0
@@ -168,8 +179,8 @@ def test_a_restarted_controller_takes_over_without_a_jump_beyond_the_acceleratio
             controller.stop()
         listener.close()
     q = np.array(listener.commands)
-    assert len(q) >= 501
-    steps = np.abs(np.diff(np.vstack([np.zeros(7), q]), axis=0)) / 0.004
+    assert len(q) >= 400  # (the listener may have matched after the first few steps)
+    steps = np.abs(np.diff(q, axis=0)) / 0.004
     assert np.all(steps <= limits * (1 + 1e-9)), steps.max(axis=0)
     restarts = [  # the second controller started its reach over, at a later step
         s for s in listener.states if s.trajectory_time == 0.0 and s.header.stamp.sec > 0
@@ -212,14 +223,16 @@ def test_a_killed_ik_node_in_realtime_stops_the_arm_and_a_new_one_takes_over_smo
             wait_until(lambda: len(joints) > seen + 50, 30.0, 'states after the watchdog')
             arm = [joints[-1].name.index(j) for j in ('r_shoulder_pitch', 'r_elbow_pitch')]
             resting = max(abs(joints[-1].velocity[i]) for i in arm)
+            resumed_at = len(listener.commands)  # the dead node's last commands are all in
             with NodeProcess('fuzzypi_control', 'ik_node', ik_args) as second:
                 wait_until(
-                    lambda: len(listener.commands) > killed_at + 100, 90.0, 'the new ik_node'
+                    lambda: len(listener.commands) > resumed_at + 100, 90.0, 'the new ik_node'
                 )
                 assert second.alive() and sim.alive()
     finally:
         listener.close()
     assert resting < 0.02, resting  # the arm came to rest without its IK
-    after = np.array(listener.commands[killed_at:])
+    assert killed_at <= resumed_at
+    after = np.array(listener.commands[resumed_at:])
     steps = np.abs(np.diff(np.vstack([np.zeros(7), after]), axis=0)) / 0.004
     assert np.all(steps <= limits * (1 + 1e-9)), steps.max(axis=0)  # from rest, ramped

@@ -166,8 +166,9 @@ class Player(Node):
             counts = [
                 (p.get_subscription_count(), self.count_subscribers(t)) for t, p in pubs.items()
             ]
-            if counts != seen:
-                seen, changed = counts, now
+            nodes = len(self.get_node_names())  # a node appearing: its subscriptions may follow
+            if [*counts, (nodes, 0)] != seen:
+                seen, changed = [*counts, (nodes, 0)], now
             matched = all(m >= max(self.wait_subs, g) for m, g in counts)
             if matched and now - changed >= self.settle:
                 self.get_logger().info(
