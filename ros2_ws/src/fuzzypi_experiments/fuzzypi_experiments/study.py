@@ -184,13 +184,14 @@ class StudyConfig:
 
 def objective_values(objectives: Mapping[str, Mapping[str, float]], metrics: Mapping) -> list:
     """Each objective's weighted sum of ``metrics`` (None where a metric is missing)."""
-    out = []
+    out: list[float | None] = []
     for weights in objectives.values():
         terms = [metrics.get(m) for m in weights]
-        if any(t is None or not math.isfinite(float(t)) for t in terms):
+        numbers = [float(t) for t in terms if t is not None]
+        if len(numbers) < len(terms) or not all(math.isfinite(t) for t in numbers):
             out.append(None)
         else:
-            out.append(sum(w * float(t) for w, t in zip(weights.values(), terms, strict=True)))
+            out.append(sum(w * t for w, t in zip(weights.values(), numbers, strict=True)))
     return out
 
 
@@ -792,7 +793,7 @@ def run_study(
     check_disjoint(train, test, str(cfg.path))
     cache = RunCache(out / RUNS_FILE)
     storage = storage_for(out, storage_url)
-    directions = ['minimize'] * len(cfg.objectives)
+    directions = [optuna.study.StudyDirection.MINIMIZE] * len(cfg.objectives)
     studies = {
         name: optuna.create_study(
             study_name=f'{cfg.name}/{name}',
@@ -875,18 +876,20 @@ def run_study(
         for name, study in studies.items():
             family = cfg.families[name]
             trials = study.get_trials(deepcopy=False)
-            running = [t for t in trials if t.state == TrialState.RUNNING]
-            if not running:
+            # (number, storage id, parameters): the trials an interrupted run left running,
+            # else a new round's
+            todo = [
+                (t.number, t._trial_id, t.params) for t in trials if t.state == TrialState.RUNNING
+            ]
+            if not todo:
                 n = min(cfg.batch, cfg.trials - len(trials))
                 if n <= 0:
                     continue
                 study.sampler = _sampler(cfg, len(trials))
                 space = {d.knob: d.distribution() for d in family.search}
                 asked = [study.ask(space) for _ in range(n)]
-                running = [(t.number, t._trial_id, t.params) for t in asked]
-            else:
-                running = [(t.number, t._trial_id, t.params) for t in running]
-            for number, trial_id, params in running:
+                todo = [(t.number, t._trial_id, t.params) for t in asked]
+            for number, trial_id, params in todo:
                 jobs = jobs_of(family, number, params, train)
                 pending[(name, number)] = {'id': trial_id, 'jobs': jobs, 'rows': {}}
                 round_jobs.extend(jobs)
@@ -894,6 +897,7 @@ def run_study(
             break
 
         def done(job: Job, row: dict, pending: dict = pending) -> None:
+            assert job.trial is not None  # a training run
             entry = pending[(job.family, job.trial)]
             entry['rows'][job.key] = row
             if len(entry['rows']) < len(entry['jobs']):

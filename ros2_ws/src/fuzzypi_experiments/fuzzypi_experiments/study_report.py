@@ -176,9 +176,16 @@ def summarize(result) -> dict[str, Any]:
             )
             entry['gain_over_share_of'] = other if gain is not None else None
         comparisons.append(entry)
+    # How much the seeds change a run's score at all (0: no noise reaches the runs).
+    spread = [
+        float(np.ptp(column(f, SCORE)[[i for i, g in enumerate(groups) if g == s]]))
+        for f in families
+        for s in set(groups)
+    ]
     return {
         'name': cfg.name,
         'study_file': _project_path(cfg.path),
+        'seed_spread': max(spread, default=0.0),
         'quick': cfg.quick,
         'seed': cfg.seed,
         'sampler': 'NSGA-II' if cfg.multi else 'TPE',
@@ -558,6 +565,14 @@ def render_report(result, summary: Mapping, figures: Sequence[str], files: Mappi
                 f'| {entry["a"]} | {entry["b"]} | {m} | {_diff(d)} | '
                 f'{d["groups_better"]}/{d["groups"]} scenarios | {d["verdict"]} |'
             )
+    if summary.get('seed_spread') == 0.0:
+        lines += [
+            '',
+            'Every run of a controller on a scenario gave the same numbers whatever its seed (no '
+            'noise reaches the runs): the intervals have no width, each difference is exact on '
+            'this test set, and its verdict says only which controller was lower on these '
+            'scenarios; the count of scenarios says how consistently.',
+        ]
     lines += ['', '## Answers (computed from the intervals above)', '']
     for entry in summary['comparisons']:
         question = entry.get('question') or f'{entry["a"]} against {entry["b"]}?'
