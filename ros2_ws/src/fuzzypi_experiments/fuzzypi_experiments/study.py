@@ -1,7 +1,8 @@
 """Studies: tune controller families with the same budget, judge them on scenarios they never saw.
 
-``study FILE [--quick] [--scheduler ADDRESS] [--workers N] [--out DIR] [--storage URL]`` reads one
-study YAML (``config/studies/default.yaml`` documents every key) and
+``study FILE [--quick] [--scheduler ADDRESS] [--workers N] [--out DIR] [--storage URL]
+[--family NAME ...] [--export DIR]`` reads one study YAML (``config/studies/default.yaml``
+documents every key; ``extends: OTHER`` starts from another study file) and
 
 1. **tunes** every family (a set of ``fuzzy_pi_node`` parameters plus a search space of *knobs*,
    :data:`KNOBS`) with Optuna: the same trial budget and the same sampler seed for each, TPE for
@@ -364,6 +365,9 @@ def load_study(
     names = {**fams, **bases}
     comparisons = []
     for i, c in enumerate(doc.get('comparisons') or []):
+        fields = set(Comparison.__dataclass_fields__)
+        if not isinstance(c, Mapping) or not {'a', 'b'} <= set(c) or set(c) - fields:
+            raise StudyError(f'{w}comparisons[{i}]: expected a mapping of {sorted(fields)}')
         comparison = Comparison(**{k: str(v) for k, v in c.items()})
         used = {comparison.a, comparison.b} | ({comparison.share_of} - {''})
         if used - set(names):
