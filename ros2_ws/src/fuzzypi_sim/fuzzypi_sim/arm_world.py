@@ -40,8 +40,8 @@ from fuzzypi_common.parameters import RobotParameters, param, parse
 from fuzzypi_common.paths import resolve_path
 
 from fuzzypi_sim.config import GRAVITY
-from fuzzypi_sim.errors import CommandError, ModelError, SimConfigError
-from fuzzypi_sim.model import PhysicsClient
+from fuzzypi_sim.errors import ModelError, SimConfigError
+from fuzzypi_sim.model import PhysicsClient, arm_command
 from fuzzypi_sim.state import WorldState
 
 PACKAGE = 'fuzzypi_sim'
@@ -195,11 +195,7 @@ class ArmWorld(PhysicsClient):
 
     def step(self, arm_velocity_command: Sequence[float]) -> WorldState:
         """Advance one control period with the arm velocity command [rad/s, arm_joints order]."""
-        cmd = np.asarray(arm_velocity_command, dtype=float)
-        if cmd.shape != (len(self._arm),):
-            raise CommandError(f'arm command must have {len(self._arm)} values, got {cmd.shape}')
-        if not np.all(np.isfinite(cmd)):
-            raise CommandError(f'arm command must be finite, got {cmd.tolist()}')
+        cmd = arm_command(arm_velocity_command, len(self._arm))
         self._command(np.clip(cmd, -self.velocity_limits, self.velocity_limits))
         for _ in range(self.physics_steps):
             pb.stepSimulation(physicsClientId=self._client)

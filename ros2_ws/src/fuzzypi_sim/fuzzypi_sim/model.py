@@ -23,7 +23,7 @@ import pybullet as pb
 from fuzzypi_common.paths import resolve_path
 
 from fuzzypi_sim.config import GRAVITY, LOWER_BODY, WorldConfig
-from fuzzypi_sim.errors import ModelError, SimConfigError
+from fuzzypi_sim.errors import CommandError, ModelError, SimConfigError
 
 PACKAGE = 'fuzzypi_sim'
 PICKUP_MASS_BEFORE = 1e-6  # [kg] a payload before it is picked up (1 mg: no effect measured)
@@ -209,6 +209,18 @@ def joint_tables(infos: Sequence[tuple], base_name: str, cfg: WorldConfig) -> Jo
         upper_body=upper_body,
         implicit=implicit,
     )
+
+
+def arm_command(values: Sequence[float], n: int) -> np.ndarray:
+    """An arm velocity command [rad/s] as a float array of ``n``: a wrong length or a
+    non-finite value raises ``CommandError`` (drivers check with ``commands.check_command``
+    first; a plant never steps on a bad command)."""
+    cmd = np.asarray(values, dtype=float)
+    if cmd.shape != (n,):
+        raise CommandError(f'arm command must have {n} values, got {cmd.shape}')
+    if not np.all(np.isfinite(cmd)):
+        raise CommandError(f'arm command must be finite, got {cmd.tolist()}')
+    return cmd
 
 
 class PhysicsClient:

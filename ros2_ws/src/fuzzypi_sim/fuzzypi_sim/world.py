@@ -100,8 +100,8 @@ import numpy as np
 import pybullet as pb
 
 from fuzzypi_sim.config import GRAVITY, WorldConfig
-from fuzzypi_sim.errors import CommandError, ModelError
-from fuzzypi_sim.model import PhysicsClient, joint_tables, model_urdf_text
+from fuzzypi_sim.errors import ModelError
+from fuzzypi_sim.model import PhysicsClient, arm_command, joint_tables, model_urdf_text
 from fuzzypi_sim.momentum import link_bodies, momentum_about
 from fuzzypi_sim.state import WorldState
 
@@ -397,11 +397,7 @@ class HumanoidWorld(PhysicsClient):
 
     def step(self, arm_velocity_command: Sequence[float]) -> WorldState:
         """Advance one control period with the arm velocity command [rad/s, arm_joints order]."""
-        cmd = np.asarray(arm_velocity_command, dtype=float)
-        if cmd.shape != (len(self._arm),):
-            raise CommandError(f'arm command must have {len(self._arm)} values, got {cmd.shape}')
-        if not np.all(np.isfinite(cmd)):
-            raise CommandError(f'arm command must be finite, got {cmd.tolist()}')
+        cmd = arm_command(arm_velocity_command, len(self._arm))
         cmd = np.minimum(np.maximum(cmd, self._neg_velocity_limits), self.velocity_limits)
         if self._pending:  # transport delay: the command of N steps ago acts now
             self._pending.append(cmd)
