@@ -49,7 +49,7 @@ MCAP_MAGIC = b'\x89MCAP0\r\n'
 # What the mcap library and its decompressors raise on damaged bytes (lz4: RuntimeError).
 DAMAGE_ERRORS = (
     McapError, ValueError, EOFError, OSError, KeyError, IndexError, struct.error, ZstdError,
-    RuntimeError,
+    RuntimeError, MemoryError,  # a damaged length field can ask for any size
 )  # fmt: skip
 
 
