@@ -39,7 +39,11 @@ from fuzzypi_sim.errors import SimConfigError
 from fuzzypi_sim.state import Plant, WorldState
 
 EXIT_FALLEN = 3  # exit code when the robot fell in a run with stop_after
-GRAPH_GRACE_TICKS = 3  # lockstep start: the graph must be complete on 3 ticks (0.2 s) in a row
+# Lockstep start: the graph must be complete on this many 0.1 s ticks in a row. Our side matching
+# the peers says nothing of the peers matching each other (the recorder and the controller's
+# outputs): 1 s of grace (with 0.3 s, a loaded 2-core machine once lost a run's first 24
+# controller outputs from its bag).
+GRAPH_GRACE_TICKS = 10
 STALE_WINDOW_NS = 10**10  # a reception stamp older than this (10 s) is not trusted as a clock
 TORSO_STATES = ('truth', 'estimator')  # DriverParams.torso_state
 
