@@ -15,6 +15,7 @@ import os
 import re
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from benchmarks.common import ROOT, BenchResult
@@ -27,61 +28,120 @@ PROGRESS = re.compile(
 )
 
 
-def _run(with_recorder: bool, say=print) -> dict:
+@dataclass(frozen=True)
+class Configuration:
+    """One way to run the paper's graph against the realtime sim."""
+
+    label: str
+    composed: bool  # ik_node + fuzzy_pi_node as `arm_controllers` (one process), else two
+    recorder: str  # 'all': config/bag.yaml's topics; 'commands': RECORD_COMMANDS; '': none
+    executor: str = 'single'  # FUZZYPI_EXECUTOR of the controller process(es)
+
+
+# What scripts/run_experiment.sh --realtime records: enough to check the figures from the bag's
+# publish times (the state each command answers, and the command).
+RECORD_COMMANDS = '[/joint_states,/arm_controller/commands]'
+TODAY = Configuration('separate nodes, full recorder', composed=False, recorder='all')
+CONFIGURATIONS = (
+    TODAY,
+    Configuration('separate nodes, no recorder', composed=False, recorder=''),
+    Configuration('arm_controllers, full recorder', composed=True, recorder='all'),
+    Configuration('arm_controllers, EventsExecutor, full recorder', True, 'all', 'events'),
+    Configuration('arm_controllers, recorder of the commands', composed=True, recorder='commands'),
+    Configuration(
+        'arm_controllers, EventsExecutor, recorder of the commands', True, 'commands', 'events'
+    ),
+)
+
+
+def _run(conf: Configuration, say=print) -> dict:
     from fuzzypi_experiments.supervisor import Graph, domain_id
 
     config = ROOT / 'config'
     robot = ['--params-file', str(config / 'robot.yaml')]
     work = Path(tempfile.mkdtemp(prefix='bench_realtime-'))
-    env = {'ROS_DOMAIN_ID': str(domain_id('bench', os.getpid() + with_recorder))}
+    env = {'ROS_DOMAIN_ID': str(domain_id('bench', os.getpid() + CONFIGURATIONS.index(conf)))}
+    controllers_env = {'FUZZYPI_EXECUTOR': conf.executor}
+    say(f'[bench_realtime] {conf.label}')
     with Graph(work / 'logs', stop_last=('recorder',), env=env, cwd=ROOT) as graph:
-        if with_recorder:
+        if conf.recorder:
+            topics = (
+                ['-p', f'bag_record:topics:={RECORD_COMMANDS}']
+                if conf.recorder == 'commands'
+                else []
+            )
             graph.start('recorder', 'fuzzypi_bag', 'bag_record', [
                 '--ros-args', '--params-file', str(config / 'bag.yaml'),
-                '-p', f'bag_record:output:={work / "bag"}'])  # fmt: skip
-        graph.start('ik', 'fuzzypi_control', 'ik_node', [
-            '--ros-args', *robot, '--params-file', str(config / 'ik.yaml'),
-            '-p', 'ik_node:cmd_timeout:=0.1'])  # fmt: skip
-        graph.start(
-            'controller',
-            'fuzzypi_control',
-            'fuzzy_pi_node',
-            ['--ros-args', *robot, '--params-file', str(config / 'fuzzy_pi.yaml')],
-        )
+                '-p', f'bag_record:output:={work / "bag"}', *topics])  # fmt: skip
+        ik = ['--params-file', str(config / 'ik.yaml'), '-p', 'ik_node:cmd_timeout:=0.1']
+        fuzzy = ['--params-file', str(config / 'fuzzy_pi.yaml')]
+        if conf.composed:
+            graph.start('controllers', 'fuzzypi_control', 'arm_controllers',
+                        ['--ros-args', *robot, *ik, *fuzzy], env=controllers_env)  # fmt: skip
+        else:
+            graph.start('ik', 'fuzzypi_control', 'ik_node', ['--ros-args', *robot, *ik],
+                        env=controllers_env)  # fmt: skip
+            graph.start('controller', 'fuzzypi_control', 'fuzzy_pi_node',
+                        ['--ros-args', *robot, *fuzzy], env=controllers_env)  # fmt: skip
         time.sleep(3.0)  # the controllers discover each other before the robot starts ticking
         sim = graph.start('sim', 'fuzzypi_sim', 'sim_node', [
             '--ros-args', *robot, '--params-file', str(config / 'sim.yaml'),
             '-p', 'sim_node:mode:=realtime', '-p', 'sim_node:payload_mass:=5.0',
             '-p', f'sim_node:stop_after:={DURATION}'])  # fmt: skip
         deadline = time.monotonic() + 120.0
+        warm = time.monotonic() + 3.0  # past the sim's start-up (URDF, settling)
+        first: tuple[float, dict[str, float]] | None = None
+        last = first
         while sim.alive() and time.monotonic() < deadline:
             graph.check(exclude=('sim',))
             time.sleep(0.5)
+            now, cpu = time.monotonic(), _cpu(graph)
+            if now >= warm and sim.alive():
+                first = first or (now, cpu)
+                last = (now, cpu)
         log = sim.output()
+    cpu_ms = {}
+    if first and last and last[0] > first[0]:
+        periods = (last[0] - first[0]) / (1.0 / RATE_HZ)
+        cpu_ms = {k: (last[1][k] - first[1][k]) * 1e3 / periods for k in last[1] if k in first[1]}
     lines = [m for m in PROGRESS.finditer(log)]
     if not lines:
         raise RuntimeError(f'no timing line in the sim log: {log[-500:]}')
-    last = lines[-1]
-    ticks = float(last['t']) / 0.004
+    line = lines[-1]
+    ticks = float(line['t']) / 0.004
     return {
-        'rate_share': float(last['hz']) / RATE_HZ,
-        'fresh_share': 1.0 - int(last['stale']) / max(ticks, 1.0),
-        'p50_ms': float(last['p50']),
-        'p99_ms': float(last['p99']),
+        'rate_share': float(line['hz']) / RATE_HZ,
+        'fresh_share': 1.0 - int(line['stale']) / max(ticks, 1.0),
+        'p50_ms': float(line['p50']),
+        'p99_ms': float(line['p99']),
+        'cpu_ms': cpu_ms,
     }
 
 
+def _cpu(graph) -> dict[str, float]:
+    return {p.name: c for p in graph if (c := p.cpu_seconds()) is not None}
+
+
 def run() -> list[BenchResult]:
-    on, off = _run(True), _run(False)
+    results = {conf: _run(conf) for conf in CONFIGURATIONS}
+    today = results[TODAY]
     rows = []
-    for key, unit, label, goal in (
-        ('rate_share', 'x of 250 Hz', 'tick rate', '>= 0.99'),
-        ('fresh_share', 'x fresh', 'ticks answered in time', '>= 0.995'),
-        ('p50_ms', 'ms', 'state -> command latency p50', ''),
-        ('p99_ms', 'ms', 'state -> command latency p99', '< 2 ms'),
-    ):
-        rows.append(BenchResult(
-            f'realtime graph with recorder: {label}', on[key], unit,
-            'same graph without the recorder', off[key], goal,
-        ))  # fmt: skip
+    for conf, figures in results.items():
+        if conf is TODAY:
+            continue
+        for key, unit, label, goal in (
+            ('rate_share', 'x of 250 Hz', 'tick rate', '>= 0.99'),
+            ('fresh_share', 'x fresh', 'ticks answered in time', '>= 0.995'),
+            ('p50_ms', 'ms', 'state -> command latency p50', ''),
+            ('p99_ms', 'ms', 'state -> command latency p99', '< 2 ms'),
+        ):
+            rows.append(BenchResult(
+                f'realtime, {conf.label}: {label}', figures[key], unit, TODAY.label, today[key],
+                goal if conf.recorder else '',
+            ))  # fmt: skip
+    for conf, figures in results.items():
+        for node, ms in sorted(figures['cpu_ms'].items()):
+            rows.append(BenchResult(
+                f'realtime, {conf.label}: CPU of {node} per control period', ms, 'ms',
+            ))  # fmt: skip
     return rows

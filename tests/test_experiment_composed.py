@@ -1,4 +1,5 @@
-"""The graph composed in one process, and the graph on rclpy's EventsExecutor, against the batch.
+"""The graph composed in one process, the controller side in one process (``arm_controllers``),
+and the graph on rclpy's EventsExecutor, against the batch.
 
 Each run is 1.0 s of sim time of the ``mass_fuzzy_pi`` case (5 kg tool, Fuzzy-PI) in lockstep:
 251 control steps (states 0..250, each answered once). A test-side rclpy node takes
@@ -140,9 +141,30 @@ def test_events_executor_in_ik_and_controller_gives_the_batch_errors(batch_measu
     assert np.array_equal(measured, batch_measured)
 
 
+@pytest.mark.parametrize('executor', ['single', 'events'])
+def test_ik_and_controller_in_one_process_give_the_batch_errors(batch_measured, executor):
+    """``arm_controllers``: the two nodes of the controller side in one process, handing
+    /ee/pose and /fuzzy_pi/cmd_vel over in process, answer every state as the batch does."""
+    controllers = _params('ik', 'fuzzy_pi') + CTL_ARGS
+    sim = _params('sim') + SIM_ARGS
+    measured, log = _run(
+        [
+            ('fuzzypi_control', 'arm_controllers', controllers, {'FUZZYPI_EXECUTOR': executor}),
+            ('fuzzypi_sim', 'sim_node', sim, {'FUZZYPI_EXECUTOR': 'single'}),
+        ],
+        1,
+    )
+    assert f'ok={STEPS + 1}' in log and 'unexpected=0' in log
+    assert np.array_equal(measured, batch_measured)
+
+
 @pytest.mark.parametrize(
     ('package', 'executable', 'code'),
-    [('fuzzypi_control', 'ik_node', 2), ('fuzzypi_experiments', 'graph_composed', 2)],
+    [
+        ('fuzzypi_control', 'ik_node', 2),
+        ('fuzzypi_control', 'arm_controllers', 2),
+        ('fuzzypi_experiments', 'graph_composed', 2),
+    ],
 )
 def test_an_unknown_executor_is_refused_by_name(package, executable, code):
     with NodeProcess(package, executable, env={'FUZZYPI_EXECUTOR': 'multi'}) as node:

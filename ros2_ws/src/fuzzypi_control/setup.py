@@ -41,6 +41,7 @@ setup(
             'ik_node = fuzzypi_control.ik_node:main',
             'fuzzy_pi_node = fuzzypi_control.fuzzy_pi_node:main',
             'estimator_node = fuzzypi_control.estimator_node:main',
+            'arm_controllers = fuzzypi_control.arm_controllers:main',
         ],
     },
 )

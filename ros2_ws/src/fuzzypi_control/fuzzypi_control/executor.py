@@ -14,7 +14,7 @@ and a subscription callback that takes the message info (``callback(msg, info)``
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
@@ -46,39 +46,47 @@ def make_executor() -> Executor:
     return SingleThreadedExecutor()
 
 
-def spin(node: Node, executor: Executor) -> None:
-    """``rclpy.spin(node, executor)``; with the EventsExecutor, ``spin_once`` with a timeout."""
-    if isinstance(executor, SingleThreadedExecutor):
-        rclpy.spin(node, executor)
-        return
-    executor.add_node(node)
+def spin(nodes: Node | Sequence[Node], executor: Executor) -> None:
+    """``rclpy.spin`` of one node or several on one executor; with the EventsExecutor,
+    ``spin_once`` with a timeout."""
+    nodes = [nodes] if isinstance(nodes, Node) else list(nodes)
+    for node in nodes:
+        executor.add_node(node)
     try:
-        while executor.context.ok():
-            executor.spin_once(timeout_sec=SPIN_TIMEOUT)
+        if isinstance(executor, SingleThreadedExecutor):
+            executor.spin()
+        else:
+            while executor.context.ok():
+                executor.spin_once(timeout_sec=SPIN_TIMEOUT)
     finally:
-        executor.remove_node(node)
+        for node in nodes:
+            executor.remove_node(node)
 
 
-def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
-    """A node's ``main``: init, build, spin until Ctrl-C or shutdown, clean up; the exit code.
+def run_node(
+    factory: Callable[[], Node | Sequence[Node]], name: str, args: list[str] | None = None
+) -> int:
+    """A node's ``main`` (or a process of several nodes'): init, build, spin until Ctrl-C or
+    shutdown, clean up; the exit code.
 
-    A configuration the node cannot use (``ConfigError``: a parameter, a file it names, the
+    A configuration a node cannot use (``ConfigError``: a parameter, a file it names, the
     executor choice) is logged as fatal with its key and ends the process with
     ``EXIT_BAD_CONFIG`` (2), before anything is published.
     """
     rclpy.init(args=args)
-    node = None
+    nodes: list[Node] = []
     try:
         executor = make_executor()
-        node = factory()
-        spin(node, executor)
+        built = factory()
+        nodes = [built] if isinstance(built, Node) else list(built)
+        spin(nodes, executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ConfigError as exc:
         rclpy.logging.get_logger(name).fatal(f'cannot start: {exc}')
         return EXIT_BAD_CONFIG
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

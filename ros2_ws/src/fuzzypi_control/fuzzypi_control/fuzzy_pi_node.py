@@ -20,6 +20,8 @@ run time is accepted only if the node could have started with it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from fuzzypi_common.parameters import RobotParameters
 from fuzzypi_common.qos import CONTRACT_QOS
 from fuzzypi_common.stamps import header_ns, set_stamp
@@ -92,8 +94,18 @@ def state_message(out: ControlOutput, stamp: int, frame_id: str, rejected: int) 
 
 
 class FuzzyPINode(Node):
-    def __init__(self) -> None:
+    """``in_process_pose``: take ``/ee/pose`` from an IK node of this process (:meth:`on_pose`,
+    see ``arm_controllers``) instead of subscribing it; ``cmd_sink``: also hand each
+    ``/fuzzy_pi/cmd_vel`` to such a node, before it is published."""
+
+    def __init__(
+        self,
+        *,
+        in_process_pose: bool = False,
+        cmd_sink: Callable[[TwistStamped], None] | None = None,
+    ) -> None:
         super().__init__('fuzzy_pi_node')
+        self.cmd_sink = cmd_sink
         self.values = declare_all(self, SCHEMAS)
         self.frame_id = robot_parameters(self.values).world_frame
         self._documents = read_documents(fuzzy_pi_parameters(self.values))
@@ -104,7 +116,8 @@ class FuzzyPINode(Node):
         self.state_pub = self.create_publisher(FuzzyPIState, '/fuzzy_pi/state', CONTRACT_QOS)
         self._effective = EffectiveParameters(self)
         self._effective.publish(self.values, self._documents)
-        self.create_subscription(PoseStamped, '/ee/pose', self._on_pose, CONTRACT_QOS)
+        if not in_process_pose:
+            self.create_subscription(PoseStamped, '/ee/pose', self.on_pose, CONTRACT_QOS)
         self.create_subscription(
             Vector3Stamped, '/torso/angular_momentum', self._on_momentum, CONTRACT_QOS
         )
@@ -140,7 +153,7 @@ class FuzzyPINode(Node):
             self.get_logger().info(f'controller {state}')
         return response
 
-    def _on_pose(self, msg: PoseStamped) -> None:
+    def on_pose(self, msg: PoseStamped) -> None:
         p = msg.pose.position
         self._publish(header_ns(msg), self.core.pose(header_ns(msg), (p.x, p.y, p.z)))
 
@@ -154,7 +167,10 @@ class FuzzyPINode(Node):
         self.core.warnings.clear()
         if out is None:
             return
-        self.cmd_pub.publish(cmd_vel_message(out, stamp, self.frame_id))
+        cmd = cmd_vel_message(out, stamp, self.frame_id)
+        if self.cmd_sink is not None:
+            self.cmd_sink(cmd)  # the command path first: its answer is what the robot waits for
+        self.cmd_pub.publish(cmd)
         if self.core.controller.started:
             self.target_pub.publish(target_message(out, stamp, self.frame_id))
         self.state_pub.publish(state_message(out, stamp, self.frame_id, self.core.rejected))

@@ -22,6 +22,7 @@ Parameters: config/robot.yaml (the robot) and config/ik.yaml (this node); schema
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 from fuzzypi_common.parameters import RobotParameters, parse
 from fuzzypi_common.qos import CONTRACT_QOS
@@ -65,8 +66,18 @@ def command_message(qdot) -> Float64MultiArray:
 
 
 class IKNode(Node):
-    def __init__(self) -> None:
+    """``in_process_commands``: take the commands from a controller node of this process
+    (:meth:`on_command`, see ``arm_controllers``) instead of subscribing ``cmd_topic``;
+    ``ee_pose_sink``: also hand each ``/ee/pose`` to such a node, before it is published."""
+
+    def __init__(
+        self,
+        *,
+        in_process_commands: bool = False,
+        ee_pose_sink: Callable[[PoseStamped], None] | None = None,
+    ) -> None:
         super().__init__('ik_node')
+        self.ee_pose_sink = ee_pose_sink
         self.values = declare_all(self, SCHEMAS)
         robot = robot_parameters(self.values)
         own = parse(IKNodeParameters, self.values, ConfigError)
@@ -90,7 +101,8 @@ class IKNode(Node):
         self._effective.publish(self.values, self._documents)
         self.create_subscription(JointState, '/joint_states', self._on_joint_state, CONTRACT_QOS)
         self.create_subscription(PoseStamped, '/torso/pose', self._on_torso_pose, CONTRACT_QOS)
-        self.create_subscription(TwistStamped, own.cmd_topic, self._on_command, CONTRACT_QOS)
+        if not in_process_commands:
+            self.create_subscription(TwistStamped, own.cmd_topic, self.on_command, CONTRACT_QOS)
         # Wall clock on purpose: the timeout is about arrivals, and sim time stops with them.
         # Checked every control period: past the timeout the arm is ramped to rest, one command
         # per period within the acceleration limits, then the node is quiet.
@@ -99,7 +111,8 @@ class IKNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(
             f'IK on {robot.base_link} -> {robot.ee_link} ({len(robot.arm_joints)} joints), '
-            f'{self.core.solver.config.summary()}, commands from {own.cmd_topic}, '
+            f'{self.core.solver.config.summary()}, commands from '
+            f'{"this process" if in_process_commands else own.cmd_topic}, '
             f'cmd_timeout {self.cmd_timeout} s'
         )
 
@@ -135,7 +148,7 @@ class IKNode(Node):
             return
         self._publish_ee_pose(header_ns(msg), T)
 
-    def _on_command(self, msg: TwistStamped) -> None:
+    def on_command(self, msg: TwistStamped) -> None:
         self._last_cmd_arrival = time.monotonic()
         self._halting = False
         lin, ang = msg.twist.linear, msg.twist.angular
@@ -161,8 +174,12 @@ class IKNode(Node):
         for warning in self.core.warnings:
             self.get_logger().warning(warning)
         self.core.warnings.clear()
-        if T is not None:
-            self._pub_pose.publish(ee_pose_message(stamp, T, self.core.world_frame))
+        if T is None:
+            return
+        msg = ee_pose_message(stamp, T, self.core.world_frame)
+        if self.ee_pose_sink is not None:
+            self.ee_pose_sink(msg)  # the command path first: its answer is what the robot waits for
+        self._pub_pose.publish(msg)
 
     def _reject(self, reason: str, qdot: list[float] | None = None) -> None:
         """Log a refused input and answer it with a step towards rest (``qdot``: the one the

@@ -85,7 +85,7 @@ class DriverNode(Node):
             self.create_timer(0.1, lambda: self.core.lockstep_tick(self._graph_missing()))
         else:
             self.core.start()
-            self.create_timer(params.control_period, self.core.realtime_tick)
+            self.create_timer(params.control_period, self._realtime_tick)
         self.get_logger().info(
             f'{params.mode} driver ready: {len(self.plant.joint_names)} joints, arm '
             f'{list(params.arm_joints)}, control_period {params.control_period} s, stop_after '
@@ -144,6 +144,23 @@ class DriverNode(Node):
                 missing.append(f'{n} subscriber(s) on {topic}')
         return missing
 
+    def _realtime_tick(self) -> None:
+        # rclpy's executor serves a due timer before a ready subscription: on a loaded machine
+        # the tick would step with the command before the one already waiting. Like a
+        # ros2_control loop reading its command buffer at the start of each update, take what
+        # has arrived first (the executor then finds nothing to take).
+        self._take_commands()
+        self.core.realtime_tick()
+
+    def _take_commands(self) -> None:
+        sub = self._sub_cmd
+        while True:
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            if taken is None:
+                return
+            self._on_command(*taken)
+
     def _on_command(self, msg: Float64MultiArray, info: dict) -> None:
         received = info.get('received_timestamp', 0) if isinstance(info, dict) else 0
         self.core.on_command(msg.data, received)
@@ -157,19 +174,21 @@ class DriverNode(Node):
     def publish_state(self, stamp_ns: int, state: WorldState) -> None:
         p = self.params
         m = state_messages(state, stamp_ns, p.world_frame, p.base_link)
+        # The clock first (a recorder stamps with it), then what the controllers answer from
+        # (the answer's latency starts here), then the rest.
         self._pub_clock.publish(m.clock)
-        self._pub_truth_pose.publish(m.pose)
-        self._pub_truth_momentum.publish(m.momentum)
         if self._pub_pose is not None:
             self._pub_pose.publish(m.pose)
-        self._pub_imu.publish(m.imu)
         if self._pub_momentum is not None:
             self._pub_momentum.publish(m.momentum)
+        self._pub_imu.publish(m.imu)
+        self._pub_joints.publish(m.joints)
+        self._pub_truth_pose.publish(m.pose)
+        self._pub_truth_momentum.publish(m.momentum)
         support = support_messages(state, stamp_ns, p.world_frame)
         if support is not None:
             self._pub_cop.publish(support[0])
             self._pub_polygon.publish(support[1])
-        self._pub_joints.publish(m.joints)
 
     def publish_status(self, status: DriverStatus) -> None:
         self._pub_diag.publish(diagnostics_message(self.get_name(), status))
