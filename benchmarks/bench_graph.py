@@ -257,6 +257,28 @@ def separate_graph(sim: str, ik: str, ctl: str, rec: str | None) -> list:
     ]
 
 
+def arm_controllers_graph(executor: str) -> list:
+    """The controller side in one process (``arm_controllers``), the sim and the recorder apart:
+    scripts/run_experiment.sh --realtime's processes, here in lockstep."""
+    return [
+        _recorder('single'),
+        (
+            'arm_controllers',
+            'fuzzypi_control',
+            'arm_controllers',
+            _params('ik', 'fuzzy_pi') + CONTROLLER_OVERRIDE,
+            executor,
+        ),
+        (
+            'sim_node',
+            'fuzzypi_sim',
+            'sim_node',
+            _params('sim') + SIM_OVERRIDES + WITH_RECORDER,
+            'single',
+        ),
+    ]
+
+
 def composed_graph(executor: str) -> list:
     args = _params('sim', 'ik', 'fuzzy_pi') + SIM_OVERRIDES + WITH_RECORDER + CONTROLLER_OVERRIDE
     return [
@@ -297,6 +319,12 @@ def run() -> list[BenchResult]:
             'events_ctl',
             'EventsExecutor in ik_node + fuzzy_pi_node',
             separate_graph('single', 'events', 'events', 'single'),
+        ),
+        ('arm_controllers', 'arm_controllers (ik+fuzzy), single', arm_controllers_graph('single')),
+        (
+            'arm_controllers_events',
+            'arm_controllers (ik+fuzzy), events',
+            arm_controllers_graph('events'),
         ),
         ('composed', 'composed sim+ik+fuzzy, single', composed_graph('single')),
         ('composed_events', 'composed sim+ik+fuzzy, events', composed_graph('events')),
@@ -363,6 +391,16 @@ def run() -> list[BenchResult]:
             'events_ctl',
             'graph lockstep, EventsExecutor in ik+fuzzy only',
             '; sim_node and bag_record keep SingleThreadedExecutor',
+        ),
+        rate_row(
+            'arm_controllers',
+            'graph lockstep, ik+fuzzy in 1 process (arm_controllers), single',
+            '; sim_node and bag_record their own processes, as run_experiment.sh --realtime',
+        ),
+        rate_row(
+            'arm_controllers_events',
+            'graph lockstep, ik+fuzzy in 1 process (arm_controllers), events',
+            '; sim_node and bag_record their own processes, on SingleThreadedExecutor',
         ),
         rate_row('composed', 'graph lockstep, sim+ik+fuzzy in 1 process, single'),
         rate_row('composed_events', 'graph lockstep, sim+ik+fuzzy in 1 process, events'),

@@ -96,14 +96,16 @@ def _run(conf: Configuration, say=print) -> dict:
             graph.check(exclude=('sim',))
             time.sleep(0.5)
             now, cpu = time.monotonic(), _cpu(graph)
-            if now >= warm and sim.alive():
-                first = first or (now, cpu)
-                last = (now, cpu)
+            progress = PROGRESS.findall(sim.output())
+            if now >= warm and sim.alive() and progress:
+                ticks = float(progress[-1][0]) / 0.004
+                first = first or (ticks, cpu)
+                last = (ticks, cpu)
         log = sim.output()
-    cpu_ms = {}
+    cpu_ms = {}  # CPU of each process per sim tick, between two progress lines of the sim
     if first and last and last[0] > first[0]:
-        periods = (last[0] - first[0]) / (1.0 / RATE_HZ)
-        cpu_ms = {k: (last[1][k] - first[1][k]) * 1e3 / periods for k in last[1] if k in first[1]}
+        ticks = last[0] - first[0]
+        cpu_ms = {k: (last[1][k] - first[1][k]) * 1e3 / ticks for k in last[1] if k in first[1]}
     lines = [m for m in PROGRESS.finditer(log)]
     if not lines:
         raise RuntimeError(f'no timing line in the sim log: {log[-500:]}')
@@ -142,6 +144,6 @@ def run() -> list[BenchResult]:
     for conf, figures in results.items():
         for node, ms in sorted(figures['cpu_ms'].items()):
             rows.append(BenchResult(
-                f'realtime, {conf.label}: CPU of {node} per control period', ms, 'ms',
+                f'realtime, {conf.label}: CPU of {node} per tick', ms, 'ms',
             ))  # fmt: skip
     return rows

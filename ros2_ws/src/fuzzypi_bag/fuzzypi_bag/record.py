@@ -26,6 +26,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 import rclpy
+from fuzzypi_common.qos import NO_SUBSCRIPTION_EVENTS, QosWatch
 from fuzzypi_common.stamps import to_ns
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
@@ -101,7 +102,12 @@ class Recorder(Node):
             )
             qos = QoSProfile(depth=self.depth, reliability=reliability)
             self.subs[CLOCK_TOPIC] = self.create_subscription(
-                ClockMsg, CLOCK_TOPIC, self._on_clock, qos, raw=True
+                ClockMsg,
+                CLOCK_TOPIC,
+                self._on_clock,
+                qos,
+                raw=True,
+                event_callbacks=NO_SUBSCRIPTION_EVENTS,
             )
         for topic, (msgtype, latched) in self.declared.items():
             if self._selected(topic) and not (topic == CLOCK_TOPIC and self.sim_time):
@@ -109,6 +115,7 @@ class Recorder(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(discovery_period, self.discover, clock=steady)
         self.create_timer(flush_period, self.writer.flush, clock=steady)
+        self.qos_watch = QosWatch(self)
         self.get_logger().info(
             f'recording to {self.writer.folder} '
             f'({"topics " + " ".join(self.topics_wanted) if self.topics_wanted else "all topics"}'
@@ -162,7 +169,9 @@ class Recorder(Node):
             depth=self.depth, reliability=ReliabilityPolicy.RELIABLE, durability=durability
         )
         callback = self._callback(topic, None, msgtype, latched)
-        self.subs[topic] = self.create_subscription(cls, topic, callback, qos, raw=True)
+        self.subs[topic] = self.create_subscription(
+            cls, topic, callback, qos, raw=True, event_callbacks=NO_SUBSCRIPTION_EVENTS
+        )
         self.get_logger().info(
             f'subscribed ahead to {topic} [{msgtype}] reliable/{durability.name.lower()}'
         )
@@ -173,7 +182,9 @@ class Recorder(Node):
         qos = subscription_qos(offered, self.depth)
         latched = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
         callback = self._callback(topic, channel, msgtype, latched)
-        self.subs[topic] = self.create_subscription(cls, topic, callback, qos, raw=True)
+        self.subs[topic] = self.create_subscription(
+            cls, topic, callback, qos, raw=True, event_callbacks=NO_SUBSCRIPTION_EVENTS
+        )
         self.get_logger().info(
             f'recording {topic} [{msgtype}] {qos.reliability.name.lower()}/'
             f'{qos.durability.name.lower()} ({len(offered)} publisher(s))'

@@ -23,7 +23,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from fuzzypi_common.parameters import RobotParameters
-from fuzzypi_common.qos import CONTRACT_QOS
+from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
 from fuzzypi_common.stamps import header_ns, set_stamp
 from fuzzypi_msgs.msg import FuzzyPIAxis, FuzzyPIState
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped, Vector3Stamped
@@ -111,17 +111,16 @@ class FuzzyPINode(Node):
         self._documents = read_documents(fuzzy_pi_parameters(self.values))
         self.core = controller_step(self.values, self._documents)
 
-        self.cmd_pub = self.create_publisher(TwistStamped, '/fuzzy_pi/cmd_vel', CONTRACT_QOS)
-        self.target_pub = self.create_publisher(PointStamped, '/ee/target', CONTRACT_QOS)
-        self.state_pub = self.create_publisher(FuzzyPIState, '/fuzzy_pi/state', CONTRACT_QOS)
+        self.cmd_pub = contract_publisher(self, TwistStamped, '/fuzzy_pi/cmd_vel')
+        self.target_pub = contract_publisher(self, PointStamped, '/ee/target')
+        self.state_pub = contract_publisher(self, FuzzyPIState, '/fuzzy_pi/state')
         self._effective = EffectiveParameters(self)
         self._effective.publish(self.values, self._documents)
         if not in_process_pose:
-            self.create_subscription(PoseStamped, '/ee/pose', self.on_pose, CONTRACT_QOS)
-        self.create_subscription(
-            Vector3Stamped, '/torso/angular_momentum', self._on_momentum, CONTRACT_QOS
-        )
+            contract_subscription(self, PoseStamped, '/ee/pose', self.on_pose)
+        contract_subscription(self, Vector3Stamped, '/torso/angular_momentum', self._on_momentum)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.qos_watch = QosWatch(self)
         self.create_service(SetBool, '~/enable', self._on_enable)
         self.get_logger().info(self.core.controller.config.summary())
 

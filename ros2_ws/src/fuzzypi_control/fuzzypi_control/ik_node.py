@@ -25,7 +25,7 @@ import time
 from collections.abc import Callable
 
 from fuzzypi_common.parameters import RobotParameters, parse
-from fuzzypi_common.qos import CONTRACT_QOS
+from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
 from fuzzypi_common.stamps import header_ns, set_stamp
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.clock import Clock, ClockType
@@ -88,27 +88,26 @@ class IKNode(Node):
         self._halting = False  # commands stopped: ramping to rest
         self._last_status = IKStatus.NO_WARNING
 
-        self._pub_pose = self.create_publisher(PoseStamped, '/ee/pose', CONTRACT_QOS)
-        self._pub_cmd = self.create_publisher(
-            Float64MultiArray, '/arm_controller/commands', CONTRACT_QOS
-        )
+        self._pub_pose = contract_publisher(self, PoseStamped, '/ee/pose')
+        self._pub_cmd = contract_publisher(self, Float64MultiArray, '/arm_controller/commands')
         # Why the arm moved slower than commanded, one per solved command (IKStatus values, as
         # MoveIt Servo's ~/status): 0 ok, 1 velocity limit, 2 decelerating and 4 halted for a
         # singularity, 3 a joint saturated at a position limit.
-        self._pub_status = self.create_publisher(Int8, '~/status', CONTRACT_QOS)
+        self._pub_status = contract_publisher(self, Int8, '~/status')
         self._effective = EffectiveParameters(self)
         self._documents = {'urdf_path': urdf}
         self._effective.publish(self.values, self._documents)
-        self.create_subscription(JointState, '/joint_states', self._on_joint_state, CONTRACT_QOS)
-        self.create_subscription(PoseStamped, '/torso/pose', self._on_torso_pose, CONTRACT_QOS)
+        contract_subscription(self, JointState, '/joint_states', self._on_joint_state)
+        contract_subscription(self, PoseStamped, '/torso/pose', self._on_torso_pose)
         if not in_process_commands:
-            self.create_subscription(TwistStamped, own.cmd_topic, self.on_command, CONTRACT_QOS)
+            contract_subscription(self, TwistStamped, own.cmd_topic, self.on_command)
         # Wall clock on purpose: the timeout is about arrivals, and sim time stops with them.
         # Checked every control period: past the timeout the arm is ramped to rest, one command
         # per period within the acceleration limits, then the node is quiet.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(robot.control_period, self._check_timeout, clock=steady)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.qos_watch = QosWatch(self)
         self.get_logger().info(
             f'IK on {robot.base_link} -> {robot.ee_link} ({len(robot.arm_joints)} joints), '
             f'{self.core.solver.config.summary()}, commands from '

@@ -13,7 +13,14 @@ condition too, ``fuzzy_pi_node --params-file <file>`` after config/fuzzy_pi.yaml
 
     run_experiment [--only <run>]... [--no-estimator] [--no-tuned] [--no-analysis]
         [--experiment config/experiment.yaml] [--bags bags] [--results results] [--duration S]
-        [--view [--view-port PORT]]
+        [--view [--view-port PORT]] [--realtime]
+
+``--realtime`` runs the same graph against the wall clock, as a real robot's driver ticks:
+``sim_node`` in realtime mode, ``ik_node`` and ``fuzzy_pi_node`` in one process
+(``arm_controllers``, on ``REALTIME_EXECUTOR`` unless ``FUZZYPI_EXECUTOR`` is set), ``ik_node``'s
+``cmd_timeout`` on, the recorder storing ``REALTIME_TOPICS`` only; bags to
+``<bags>/realtime/<run>/``, no analysis; after each run, how it kept up, from the bag's publish
+times (:mod:`fuzzypi_experiments.realtime`).
 
 ``--view`` also starts ``foxglove_bridge`` (package fuzzypi_viz) beside each run's graph: the live
 run over the Foxglove WebSocket protocol on ws://127.0.0.1:8765 (``config/foxglove.yaml``; the
@@ -53,8 +60,10 @@ from pathlib import Path
 from types import FrameType
 
 import yaml
+from fuzzypi_bag.errors import BagError
 
 from fuzzypi_experiments.experiment import Case, estimated_cases, experiment_cases, tuned_cases
+from fuzzypi_experiments.realtime import realtime_figures
 from fuzzypi_experiments.supervisor import (
     Graph,
     NodeExitedError,
@@ -74,6 +83,13 @@ SIM = 'sim'
 VIEW = 'view'
 # The files of the scene (fuzzypi_viz): the robot, the sim's payload, the scene's own settings.
 SCENE_FILES = ('config/robot.yaml', 'config/sim.yaml', 'config/foxglove.yaml')
+# --realtime: the configuration measured to keep up best (benchmarks/bench_realtime.py).
+REALTIME_TOPICS = ('/joint_states', '/arm_controller/commands')
+REALTIME_EXECUTOR = 'events'
+REALTIME_CMD_TIMEOUT = 0.1  # s: ik_node ramps the arm to rest when the controller goes quiet
+# wall s for the controllers to discover the robot's topics before it ticks (a real robot is
+# enabled once its controllers are up; realtime ticks do not wait for anybody)
+REALTIME_CONTROLLERS_UP = 3.0
 
 
 class ExperimentError(RuntimeError):
@@ -92,6 +108,7 @@ class Experiment:
     estimator_topics: tuple[str, ...] = ()  # recorded besides record_topics in estimated runs
     view: bool = False  # --view: foxglove_bridge beside each run
     view_port: int | None = None  # its port (None: config/foxglove.yaml's)
+    realtime: bool = False  # --realtime: the sim on the wall clock, arm_controllers
 
 
 @dataclass(frozen=True)
@@ -142,18 +159,21 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
     starts stepping once the others are there, the recorder included:
     ``lockstep_min_subscribers:=2``)."""
     estimated = run.case.torso_state == 'estimator'
-    topics = experiment.record_topics
+    topics = REALTIME_TOPICS if experiment.realtime else experiment.record_topics
     if estimated and topics:
         topics += tuple(t for t in experiment.estimator_topics if t not in topics)
     scene_files = [a for f in SCENE_FILES for a in ('--params-file', f)]
     # The scene's files go first: rcl lets a node's section override '/**' only when the '/**'
     # section came first, so the run's payload_mass below wins over sim.yaml's.
-    scene = dict(experiment.recorder_parameters).get('scene', '').lower() == 'true'
+    recorder_parameters = experiment.recorder_parameters
+    if experiment.realtime:  # the recorder stores the two topics only: no scene to derive
+        recorder_parameters = tuple((k, v) for k, v in recorder_parameters if k != 'scene')
+    scene = dict(recorder_parameters).get('scene', '').lower() == 'true'
     recorder = ['--ros-args', *(scene_files if scene else []), '--params-file', 'config/bag.yaml']
     recorder += ['-p', f'bag_record:output:={run.bag}']
     if topics:
         recorder += ['-p', f'bag_record:topics:=[{",".join(topics)}]']
-    for key, value in experiment.recorder_parameters:
+    for key, value in recorder_parameters:
         recorder += ['-p', f'bag_record:{key}:={value}']
     if scene:
         recorder += ['-p', f'bag_record:payload_mass:={run.case.payload_mass}']
@@ -170,11 +190,20 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
     # never stands in for a recorder that has not matched yet
     sim += ['-p', f'sim_node:lockstep_min_subscribers:={3 if experiment.view else 2}']
     ik = ['--ros-args', '--params-file', 'config/robot.yaml', '--params-file', 'config/ik.yaml']
-    nodes = [
-        (RECORDER, 'fuzzypi_bag', 'bag_record', recorder),
-        ('ik', 'fuzzypi_control', 'ik_node', ik),
-        ('controller', 'fuzzypi_control', 'fuzzy_pi_node', controller),
-    ]
+    if experiment.realtime:
+        sim += ['-p', 'sim_node:mode:=realtime']
+        ik += ['-p', f'ik_node:cmd_timeout:={REALTIME_CMD_TIMEOUT}']
+        both = [*ik, *controller[1:]]  # one --ros-args: each node takes its own sections
+        nodes = [
+            (RECORDER, 'fuzzypi_bag', 'bag_record', recorder),
+            ('controllers', 'fuzzypi_control', 'arm_controllers', both),
+        ]
+    else:
+        nodes = [
+            (RECORDER, 'fuzzypi_bag', 'bag_record', recorder),
+            ('ik', 'fuzzypi_control', 'ik_node', ik),
+            ('controller', 'fuzzypi_control', 'fuzzy_pi_node', controller),
+        ]
     if estimated:
         sim += ['-p', 'sim_node:torso_state:=estimator']
         estimator = ['--ros-args', '--params-file', 'config/robot.yaml']
@@ -242,6 +271,8 @@ def run_one(run: Run, experiment: Experiment, interrupt: Interrupt, stall_timeou
     graph = Graph(run.log_dir, stop_last=(RECORDER,), cwd=project_root())
     try:
         for name, package, executable, args in graph_nodes(run, experiment):
+            if name == SIM and experiment.realtime:
+                interrupt.event.wait(REALTIME_CONTROLLERS_UP)
             graph.start(name, package, executable, args)
         sim = graph[SIM]
         progress = Progress(sim.log)
@@ -282,6 +313,11 @@ def run_one(run: Run, experiment: Experiment, interrupt: Interrupt, stall_timeou
         print(f'\n[{run.name}] FAILED: {failed} (logs: {run.bag}/logs)', file=sys.stderr)
         return False
     print(f'\r[{run.name}] done: {experiment.duration} s of sim time recorded to {run.bag}')
+    if experiment.realtime:
+        try:
+            print(f'[{run.name}] realtime: {realtime_figures(run.bag).summary()}')
+        except (ValueError, BagError) as exc:
+            print(f'[{run.name}] realtime figures: {exc}', file=sys.stderr)
     return True
 
 
@@ -329,6 +365,12 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument(
         '--view-port', type=int, metavar='PORT', help="the bridge's port (with --view)"
     )
+    parser.add_argument(
+        '--realtime',
+        action='store_true',
+        help='the sim on the wall clock, ik_node + fuzzy_pi_node as arm_controllers, recording '
+        f'{" ".join(REALTIME_TOPICS)} to <bags>/realtime/<run>/; no analysis',
+    )
     args = parser.parse_args(argv)
     for key in ('experiment', 'bags', 'results'):  # the caller's paths, made absolute here
         setattr(args, key, getattr(args, key).resolve())
@@ -356,7 +398,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         experiment = load_experiment(args.experiment, args.duration, args.estimator, args.tuned)
         if args.view_port is not None and not 0 < args.view_port < 65536:
             raise ExperimentError(f'--view-port must be 1..65535, got {args.view_port}')
-        experiment = replace(experiment, view=args.view, view_port=args.view_port)
+        experiment = replace(
+            experiment, view=args.view, view_port=args.view_port, realtime=args.realtime
+        )
+        if args.realtime:
+            os.environ.setdefault('FUZZYPI_EXECUTOR', REALTIME_EXECUTOR)
+            args.bags, args.analysis = args.bags / 'realtime', False
         try:
             stall_timeout = float(os.environ.get(STALL_VARIABLE, '60'))
         except ValueError:

@@ -19,7 +19,7 @@ from collections.abc import Callable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from fuzzypi_common.qos import CONTRACT_QOS
+from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
 from geometry_msgs.msg import PointStamped, PolygonStamped, PoseStamped, Vector3Stamped
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -60,26 +60,25 @@ class DriverNode(Node):
         self.plant = make_plant(self)
         self.core = DriverCore(params, self.plant, self, self.get_logger())
 
-        self._pub_clock = self.create_publisher(Clock, '/clock', CONTRACT_QOS)
-        self._pub_joints = self.create_publisher(JointState, '/joint_states', CONTRACT_QOS)
-        self._pub_imu = self.create_publisher(Imu, '/imu/torso', CONTRACT_QOS)
+        self._pub_clock = contract_publisher(self, Clock, '/clock')
+        self._pub_joints = contract_publisher(self, JointState, '/joint_states')
+        self._pub_imu = contract_publisher(self, Imu, '/imu/torso')
         # Ground truth, always; on the contract topics too unless estimator_node provides them.
-        self._pub_truth_pose = self.create_publisher(PoseStamped, TRUTH_POSE, CONTRACT_QOS)
-        self._pub_truth_momentum = self.create_publisher(
-            Vector3Stamped, TRUTH_MOMENTUM, CONTRACT_QOS
-        )
+        self._pub_truth_pose = contract_publisher(self, PoseStamped, TRUTH_POSE)
+        self._pub_truth_momentum = contract_publisher(self, Vector3Stamped, TRUTH_MOMENTUM)
         self._pub_momentum = self._pub_pose = None
         if params.torso_state == 'truth':
-            self._pub_momentum = self.create_publisher(Vector3Stamped, MOMENTUM, CONTRACT_QOS)
-            self._pub_pose = self.create_publisher(PoseStamped, '/torso/pose', CONTRACT_QOS)
+            self._pub_momentum = contract_publisher(self, Vector3Stamped, MOMENTUM)
+            self._pub_pose = contract_publisher(self, PoseStamped, '/torso/pose')
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         # The balance read-out (centre of pressure, support polygon) of a plant that has one.
-        self._pub_cop = self.create_publisher(PointStamped, '/support/cop', CONTRACT_QOS)
-        self._pub_polygon = self.create_publisher(PolygonStamped, '/support/polygon', CONTRACT_QOS)
-        self._sub_cmd = self.create_subscription(
-            Float64MultiArray, COMMAND_TOPIC, self._on_command, CONTRACT_QOS
+        self._pub_cop = contract_publisher(self, PointStamped, '/support/cop')
+        self._pub_polygon = contract_publisher(self, PolygonStamped, '/support/polygon')
+        self._sub_cmd = contract_subscription(
+            self, Float64MultiArray, COMMAND_TOPIC, self._on_command
         )
         self.create_service(Trigger, '~/reset', self._on_reset)
+        self.qos_watch = QosWatch(self)
         self.create_timer(1.0, lambda: self.publish_status(self.core.status()))
         if params.mode == 'lockstep':
             self.create_timer(0.1, lambda: self.core.lockstep_tick(self._graph_missing()))
