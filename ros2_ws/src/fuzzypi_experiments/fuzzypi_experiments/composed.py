@@ -72,6 +72,10 @@ def main(args: list[str] | None = None) -> int:
         return sim.exit_code or 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
+    except Exception:
+        if rclpy.ok():
+            raise
+        return 0  # Ctrl-C shut the context down while a callback published: a clean stop
     finally:
         for node in reversed(nodes):
             node.destroy_node()

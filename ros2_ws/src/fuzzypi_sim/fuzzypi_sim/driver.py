@@ -219,6 +219,12 @@ def run(name: str, make_plant: Callable[[Node], Plant], args: list[str] | None =
         return node.exit_code or 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
+    except Exception:
+        if rclpy.ok():
+            raise
+        # Ctrl-C shut the context down while a tick was publishing (RCLError: "publisher's
+        # context is invalid"): a shutdown like any other, not a failure.
+        return 0
     finally:
         if node is not None:
             node.destroy_node()
