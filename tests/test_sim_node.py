@@ -222,12 +222,29 @@ def test_a_late_answer_and_its_repeat_do_not_shift_the_lockstep_pipeline():
         if step == 3 and not late:
             late.append(step)
             # Answer after the sim published step 3 again (at 0.5-0.6 s), well before it would a
-            # second time (1.0-1.1 s): margins that a loaded machine does not eat.
+            # second time (1.0-1.1 s): margins that a loaded machine does not eat. The answer to
+            # the repeat goes right behind the late one, both before the sim can have stepped
+            # (a controller that answers every state it got; sent here back to back, as the
+            # test's own executor, preempted on a loaded machine, could otherwise send it after
+            # the sim published step 4, where no reception time can tell it from step 4's).
             time.sleep(0.75)
+            peer.send(sine_commands(step))
+            return sine_commands(step)
+        if step == 3:
+            return None  # the repeat of step 3: answered above already
         return sine_commands(step)
 
     late: list[int] = []
-    peer, log = run_lockstep(policy, stop_after=0.08, lockstep_resend_timeout=0.5)
+    with (
+        Peer(policy) as peer,
+        NodeProcess(
+            'fuzzypi_sim', 'sim_node', driver_args(stop_after=0.08, lockstep_resend_timeout=0.5)
+        ) as node,
+    ):
+        peer.spin_until(lambda: not node.alive(), 60.0, 'sim_node to finish')
+        peer.drain()
+        assert node.proc.returncode == 0, node.output()
+        log = node.output()
     assert 'publishing it again' in log and 'unexpected=1' in log
     steps = peer.steps()
     assert steps[:5] == [0, 1, 2, 3, 3] and steps[5:] == list(range(4, 21))
