@@ -13,12 +13,12 @@ Variants, each one real run measured in the same ``make bench`` (no number is ca
    info, as sim_node's command callback and bag_record's /clock callback do;
 3. sim_node, ik_node and fuzzy_pi_node composed in one process (``graph_composed``) on one
    executor (single-threaded; events too), the recorder its own process as in (1);
-4. the in-process batch runner (``fuzzypi_experiments.batch.run_case``, no ROS in between).
+4. the in-process batch runner (``fuzzypi_experiments.batch.simulate_case``, no ROS in between).
 
 Rate = ``stop_after`` / (wall time from the sim's ``lockstep: graph complete, publishing step 0``
 to its ``finished: sim_time=...`` log line), both times read from the log stamps (system clock,
 ns); start-up (imports, URDF, the 4 s settle of the stance) is left out, as it is for no run of
-the batch either: the batch's rate is timed around ``run_case``, world building included, and its
+the batch either: the batch's rate is timed around ``simulate_case``, world building included, and its
 stepping alone is in the note. CPU per node = utime+stime of the node process over that same
 window (/proc/<pid>/stat at step 0 and at ``finished``); the note gives the whole-life figure
 (``os.wait4`` rusage, start-up included; run_node.sh execs the node so its pid is the node's).
@@ -288,9 +288,9 @@ def composed_graph(executor: str) -> list:
 
 
 def _batch(say=print) -> tuple[float, float, float, str]:
-    """(rate incl. world building, stepping-only rate, CPU s, note) of run_case."""
+    """(rate incl. world building, stepping-only rate, CPU s, note) of simulate_case."""
     import yourdfpy  # noqa: F401 - a one-off import (~1 s, trimesh) is no part of a case's cost
-    from fuzzypi_experiments.batch import run_case
+    from fuzzypi_experiments.batch import simulate_case
     from fuzzypi_experiments.experiment import Case
 
     first_step: list[float] = []
@@ -302,7 +302,7 @@ def _batch(say=print) -> tuple[float, float, float, str]:
             say(f'[bench_graph] batch: sim_time={t:.3f}')
 
     cpu0, t0 = time.process_time(), time.perf_counter()
-    series = run_case(Case('mass', PAYLOAD, CONTROLLER), DURATION, progress)
+    series = simulate_case(Case('mass', PAYLOAD, CONTROLLER), DURATION, progress).series
     wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     steps = len(series.t) - 1
     stepping = (steps - 250) * 0.004 / (time.perf_counter() - first_step[0]) if first_step else 0.0
@@ -340,7 +340,7 @@ def run() -> list[BenchResult]:
             + f' ({time.monotonic() - t:.1f} s)'
         )
 
-    say('[bench_graph] batch run_case: starting')
+    say('[bench_graph] batch simulate_case: starting')
     try:
         b_rate, b_step, b_cpu, b_note = _batch(say)
         b_ok = True
@@ -405,7 +405,7 @@ def run() -> list[BenchResult]:
         rate_row('composed', 'graph lockstep, sim+ik+fuzzy in 1 process, single'),
         rate_row('composed_events', 'graph lockstep, sim+ik+fuzzy in 1 process, events'),
         BenchResult(
-            'batch run_case (in process, no ROS)',
+            'batch simulate_case (in process, no ROS)',
             b_rate,
             RATE_UNIT,
             peer='graph 1 proc/node single',

@@ -71,7 +71,7 @@ def growth(samples: list[float]) -> dict:
 
 
 def soak_batch(seconds: float) -> dict:
-    from fuzzypi_experiments.batch import run_case
+    from fuzzypi_experiments.batch import simulate_case
     from fuzzypi_experiments.experiment import experiment_cases
 
     cases, experiment = experiment_cases()
@@ -80,7 +80,7 @@ def soak_batch(seconds: float) -> dict:
     start = time.monotonic()
     while done < seconds:
         case = cases[runs % len(cases)]
-        series = run_case(case, duration)
+        series = simulate_case(case, duration).series
         if not len(series.t):
             raise RuntimeError(f'{case.name}: an empty run')
         done += duration

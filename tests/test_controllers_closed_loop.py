@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fuzzypi_experiments.batch import run_case
+from fuzzypi_experiments.batch import simulate_case
 from fuzzypi_experiments.experiment import experiment_cases
 from fuzzypi_experiments.metrics import mean_abs_deviation
 
@@ -28,8 +28,8 @@ def chatter(gain: np.ndarray) -> float:
 
 @pytest.mark.parametrize('condition', ['no_mass', 'mass'])
 def test_fuzzy_pi_schedules_smooth_gains_and_beats_pi_in_x_and_z(condition):
-    pi = run_case(CASES[f'{condition}_pi'], 10.0)
-    fz = run_case(CASES[f'{condition}_fuzzy_pi'], 10.0)
+    pi = simulate_case(CASES[f'{condition}_pi'], 10.0).series
+    fz = simulate_case(CASES[f'{condition}_fuzzy_pi'], 10.0).series
     dev_pi, dev_fz = mean_abs_deviation(pi, 6.0), mean_abs_deviation(fz, 6.0)
     print(f'mean |deviation| after 6 s, {condition}: PI {dev_pi}, Fuzzy-PI {dev_fz}')
     assert np.all(pi.kp == pi.kp[0]) and np.all(pi.ki == pi.ki[0])  # PI: fixed gains

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import yaml
 from fuzzypi_bag.reader import BagReader
-from fuzzypi_experiments.batch import run_case
+from fuzzypi_experiments.batch import simulate_case
 from fuzzypi_experiments.experiment import experiment_cases
 from fuzzypi_experiments.runs import load_run
 from graph import ROOT, wait_until
@@ -121,7 +121,7 @@ def test_graph_and_batch_runs_are_identical(short_experiment):
     cases = {c.name: c for c in experiment_cases()[0]}
     for case in (cases['mass_fuzzy_pi'], cases['no_mass_pi'], cases['mass_fuzzy_pi_error_only']):
         graph = load_run(short_experiment / 'bags' / case.name)
-        batch = run_case(case, DURATION)
+        batch = simulate_case(case, DURATION).series
         assert len(graph.t) == len(batch.t) == STEPS + 1
         for field in ('t', 'desired', 'measured', 'command', 'kp', 'ki'):
             assert np.array_equal(getattr(graph, field), getattr(batch, field)), (case, field)

@@ -15,7 +15,7 @@ import time
 import numpy as np
 import pytest
 import rclpy
-from fuzzypi_experiments.batch import run_case
+from fuzzypi_experiments.batch import simulate_case
 from fuzzypi_experiments.experiment import Case
 from fuzzypi_msgs.msg import FuzzyPIState
 from geometry_msgs.msg import Vector3Stamped
@@ -107,7 +107,7 @@ def _run(processes: list[tuple[str, str, list[str], dict]], sim: int) -> tuple[n
 
 @pytest.fixture(scope='module')
 def batch_measured() -> np.ndarray:
-    series = run_case(CASE, DURATION)
+    series = simulate_case(CASE, DURATION).series
     assert len(series.t) == STEPS + 1
     return series.measured
 

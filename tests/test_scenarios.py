@@ -19,7 +19,7 @@ import pytest
 import yaml
 from fuzzypi_control.ik import IKConfig, IKSolver
 from fuzzypi_experiments.batch import main as batch_main
-from fuzzypi_experiments.batch import run_case, simulate_scenario
+from fuzzypi_experiments.batch import simulate_case, simulate_scenario
 from fuzzypi_experiments.experiment import experiment_cases
 from fuzzypi_experiments.metrics import mean_abs_deviation
 from fuzzypi_experiments.run_metrics import COLUMNS
@@ -81,7 +81,7 @@ def test_the_papers_runs_as_scenarios_are_the_experiments_cases(library):
         assert sc.duration == 10.0 and sc.metric_window == (6.0, 10.0)
         short = dataclasses.replace(sc, duration=duration)
         ours = simulate_scenario(short, cases[case].controller, {}).series
-        theirs = run_case(cases[case], duration)
+        theirs = simulate_case(cases[case], duration).series
         for field in ('t', 'desired', 'measured', 'command', 'kp', 'ki', 'momentum', 'pitch'):
             assert np.array_equal(getattr(ours, field), getattr(theirs, field)), (case, field)
 
@@ -214,7 +214,7 @@ def test_batch_run_refuses_a_bad_scenario_with_exit_2(tmp_path, capsys):
 
 def test_the_window_mean_is_table_2s_metric(library):
     cases = {c.name: c for c in experiment_cases()[0]}
-    series = run_case(cases['mass_pi'], 1.2)
+    series = simulate_case(cases['mass_pi'], 1.2).series
     from fuzzypi_experiments.run_metrics import _stats
 
     window = series.t >= 0.6 - 1e-9

@@ -55,7 +55,7 @@ from fuzzypi_experiments.experiment import Case, experiment_cases
 from fuzzypi_experiments.metrics import mean_abs_deviation
 from fuzzypi_experiments.params import node_parameters, resolve_path
 from fuzzypi_experiments.run_metrics import COLUMNS, PlantSeries, arm_limits, run_metrics
-from fuzzypi_experiments.runs import RunSeries
+from fuzzypi_experiments.runs import RunSeries, axis_series
 from fuzzypi_experiments.scenario import ArmStart, Scenario, load_scenario, scenario_files
 
 ROBOT = 'config/robot.yaml'
@@ -134,20 +134,11 @@ def simulate(
 def _series(name: str, steps: list[tuple]) -> RunSeries:
     outs = [s[3] for s in steps]
     stamps = np.array([seconds(s[0]) for s in steps])
-
-    def axes(field: str, kind: type = float) -> np.ndarray:
-        return np.array([[getattr(a, field) for a in o.axes] for o in outs], dtype=kind)
-
     t = np.array([o.trajectory_time for o in outs], dtype=float)
     return RunSeries(
         name=name,
         t=t,
-        desired=axes('desired'),
-        measured=axes('measured'),
-        command=axes('command'),
-        kp=axes('kp'),
-        ki=axes('ki'),
-        saturated=axes('saturated', bool),
+        **axis_series(outs),
         momentum_t=stamps,
         momentum=np.array([s[2] for s in steps], dtype=float),
         pitch_t=stamps,
@@ -193,22 +184,10 @@ def simulate_case(
     *,
     controller_overrides: dict | None = None,
 ) -> BatchRun:
-    """One case of the experiment (its condition's payload, its controller)."""
+    """One case of the experiment (its condition's payload, its controller) for ``duration`` sim
+    seconds; its ``series`` has one row per control step, as the bag has. ``controller_overrides``
+    replace fuzzy_pi_node parameters (e.g. another ``rules_path``)."""
     return simulate(case.name, *case_parameters(case, controller_overrides), duration, progress)
-
-
-def run_case(
-    case: Case,
-    duration: float,
-    progress: Callable[[float], None] | None = None,
-    *,
-    controller_overrides: dict | None = None,
-) -> RunSeries:
-    """Run one case for ``duration`` sim seconds; one row per control step, as the bag has.
-
-    ``controller_overrides`` replace fuzzy_pi_node parameters (e.g. another ``rules_path``).
-    """
-    return simulate_case(case, duration, progress, controller_overrides=controller_overrides).series
 
 
 def simulate_scenario(

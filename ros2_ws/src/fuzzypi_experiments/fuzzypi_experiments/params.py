@@ -11,7 +11,8 @@ use ``-p <node>:name:=value`` for that, as ``overrides`` here always wins.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Collection, Iterable, Mapping
+from pathlib import Path
 from typing import Any
 
 import yaml
@@ -20,6 +21,36 @@ from fuzzypi_common.paths import resolve_path  # the one rule for path parameter
 
 class ParamsError(ValueError):
     """A parameter file cannot be used."""
+
+
+def load_mapping(
+    path: Path,
+    error: type[Exception],
+    *,
+    expected: str,
+    known_keys: Collection[str] | None = None,
+    empty_is_empty: bool = False,
+) -> dict[str, Any]:
+    """The YAML mapping in file ``path``; else ``error`` naming the file and the cause.
+
+    ``expected`` says what the top level should be; ``known_keys``, when given, are the only keys
+    allowed there; ``empty_is_empty``: an empty file reads as ``{}`` instead of being refused.
+    """
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise error(f'{path}: cannot read: {exc.strerror}') from exc
+    except yaml.YAMLError as exc:
+        raise error(f'{path}: not valid YAML: {exc}') from exc
+    if doc is None and empty_is_empty:
+        return {}
+    if not isinstance(doc, Mapping):
+        raise error(f'{path}: expected {expected}')
+    if known_keys is not None:
+        unknown = set(doc) - set(known_keys)
+        if unknown:
+            raise error(f'{path}: unknown key(s) {sorted(unknown)}; known: {sorted(known_keys)}')
+    return dict(doc)
 
 
 def node_parameters(
@@ -32,14 +63,12 @@ def node_parameters(
     own: dict[str, Any] = {}
     for file in files:
         path = resolve_path(file)
-        try:
-            doc = yaml.safe_load(path.read_text()) or {}
-        except FileNotFoundError as exc:
-            raise ParamsError(f'{path}: parameter file not found') from exc
-        except yaml.YAMLError as exc:
-            raise ParamsError(f'{path}: not valid YAML: {exc}') from exc
-        if not isinstance(doc, dict):
-            raise ParamsError(f'{path}: top level must map node names to sections')
+        doc = load_mapping(
+            path,
+            ParamsError,
+            expected='a mapping of node names to sections',
+            empty_is_empty=True,
+        )
         for key, target in (('/**', wildcard), (node_name, own), (f'/{node_name}', own)):
             section = doc.get(key)
             if section is None:

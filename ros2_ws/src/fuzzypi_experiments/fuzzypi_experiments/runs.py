@@ -10,9 +10,10 @@ command and the gains in force; ``/torso/angular_momentum`` and ``/imu/torso`` t
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from fuzzypi_common.frames import torso_pitch
@@ -56,6 +57,17 @@ def run_name(condition: str, controller: str) -> str:
     return f'{condition}_{controller}'
 
 
+def axis_series(steps: Sequence[Any]) -> dict[str, np.ndarray]:
+    """The (N, 3) per-axis fields of ``RunSeries`` from N steps whose ``axes`` carry them
+    (``/fuzzy_pi/state`` messages of a bag, or the controller's ``ControlOutput`` in process)."""
+
+    def per_axis(field: str, kind: type) -> np.ndarray:
+        return np.array([[getattr(a, field) for a in s.axes] for s in steps], dtype=kind)
+
+    fields = {f: per_axis(f, float) for f in ('desired', 'measured', 'command', 'kp', 'ki')}
+    return {**fields, 'saturated': per_axis('saturated', bool)}
+
+
 def load_run(bag_dir: Path) -> RunSeries:
     """Read one run's bag into arrays (the bag is the only source)."""
     from fuzzypi_bag.reader import BagReader
@@ -70,9 +82,6 @@ def load_run(bag_dir: Path) -> RunSeries:
     t = np.array([s.trajectory_time for s in states])
     stamps = [header_ns(s) for s in states]
 
-    def per_axis(field: str) -> np.ndarray:
-        return np.array([[getattr(a, field) for a in s.axes] for s in states], dtype=float)
-
     def times(msgs) -> np.ndarray:
         return np.array([seconds(header_ns(m)) for m in msgs], dtype=float)
 
@@ -82,12 +91,7 @@ def load_run(bag_dir: Path) -> RunSeries:
     return RunSeries(
         name=bag_dir.name,
         t=t,
-        desired=per_axis('desired'),
-        measured=per_axis('measured'),
-        command=per_axis('command'),
-        kp=per_axis('kp'),
-        ki=per_axis('ki'),
-        saturated=per_axis('saturated').astype(bool),
+        **axis_series(states),
         momentum_t=times(momenta),
         momentum=np.array([[m.vector.x, m.vector.y, m.vector.z] for m in momenta]).reshape(-1, 3),
         pitch_t=times(imus),

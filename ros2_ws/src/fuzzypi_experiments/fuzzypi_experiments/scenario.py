@@ -37,7 +37,7 @@ from fuzzypi_common.parameters import param, parse
 from fuzzypi_sim.config import REALISM, WorldConfig
 from fuzzypi_sim.errors import SimError
 
-from fuzzypi_experiments.params import resolve_path
+from fuzzypi_experiments.params import load_mapping, resolve_path
 
 PACKAGE = 'fuzzypi_experiments'  # whose share holds config/ where installed
 TOP_KEYS = {'name', 'description', 'duration', 'metric_window', 'seed', 'expect_fall',
@@ -144,17 +144,9 @@ def load_scenario(path: str | Path, kinematics: Any | None = None) -> Scenario:
     random trajectory; pass one to share it between files."""
     path = Path(path)
     where = str(path)
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ScenarioError(f'{where}: cannot read: {exc.strerror}') from exc
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f'{where}: not valid YAML: {exc}') from exc
-    if not isinstance(doc, Mapping):
-        raise ScenarioError(f'{where}: expected a mapping of {sorted(TOP_KEYS)}')
-    unknown = set(doc) - TOP_KEYS
-    if unknown:
-        raise ScenarioError(f'{where}: unknown key(s) {sorted(unknown)}; known: {sorted(TOP_KEYS)}')
+    doc = load_mapping(
+        path, ScenarioError, expected=f'a mapping of {sorted(TOP_KEYS)}', known_keys=TOP_KEYS
+    )
     name = str(doc.get('name', path.stem))
     duration = _number(doc.get('duration'), f'{where}: duration')
     if not duration > 0:

@@ -54,7 +54,7 @@ from typing import Any
 
 import yaml
 
-from fuzzypi_experiments.params import node_parameters, resolve_path
+from fuzzypi_experiments.params import load_mapping, node_parameters, resolve_path
 from fuzzypi_experiments.scenario import ArmStart, Scenario, ScenarioError, load_scenario
 
 PACKAGE = 'fuzzypi_experiments'
@@ -303,24 +303,16 @@ def load_study(
     if not path.exists():
         path = resolve_path(path, PACKAGE)
     where = str(path)
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise StudyError(f'{where}: cannot read: {exc.strerror}') from exc
-    except yaml.YAMLError as exc:
-        raise StudyError(f'{where}: not valid YAML: {exc}') from exc
-    if not isinstance(doc, Mapping):
-        raise StudyError(f'{where}: expected a mapping of {sorted(TOP_KEYS)}')
-    unknown = set(doc) - TOP_KEYS
-    if unknown:
-        raise StudyError(f'{where}: unknown key(s) {sorted(unknown)}; known: {sorted(TOP_KEYS)}')
+    doc = load_mapping(
+        path, StudyError, expected=f'a mapping of {sorted(TOP_KEYS)}', known_keys=TOP_KEYS
+    )
     if doc.get('extends'):  # another study file under this one (a null value removes a key)
         base = Path(str(doc['extends']))
         base = base if base.is_absolute() or base.exists() else resolve_path(base, PACKAGE)
         try:
-            parent = yaml.safe_load(base.read_text())
-        except (OSError, yaml.YAMLError) as exc:
-            raise StudyError(f'{where}: extends: cannot read {base}: {exc}') from exc
+            parent = load_mapping(base, StudyError, expected='a study mapping')
+        except StudyError as exc:
+            raise StudyError(f'{where}: extends: {exc}') from exc
         doc = _merge(parent, {k: v for k, v in doc.items() if k != 'extends'})
     quick_doc = doc.get('quick') or {}
     if quick:

@@ -332,6 +332,22 @@ def pareto_axes(cfg) -> list[str]:
     return list(cfg.report_metrics[:2])
 
 
+def _finish_axes(ax, xlabel: str, ylabel: str, *, log: str) -> None:
+    """Label ``ax``, put its ``log`` axis ('x' or 'y') on a log scale, add a grid and a legend."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if log == 'x':
+        ax.set_xscale('log')
+    else:
+        ax.set_yscale('log')
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+
+
+def _training_mean_label(metric: str) -> str:
+    return f'{metric} [{unit(metric) if metric in COLUMNS else "objective"}] (training mean)'
+
+
 def write_figures(result, summary: Mapping, out: Path) -> list[str]:
     from fuzzypi_experiments.figures import _pyplot, _save
     from fuzzypi_experiments.study import pareto_front
@@ -357,11 +373,7 @@ def write_figures(result, summary: Mapping, out: Path) -> list[str]:
                 ax.step(
                     xs, np.minimum.accumulate(ys), where='post', color=colors[family], label=label
                 )
-        ax.set_xlabel('trial')
-        ax.set_ylabel(f'objective {objective} (training mean)')
-        ax.set_yscale('log')
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        _finish_axes(ax, 'trial', f'objective {objective} (training mean)', log='y')
     fig.suptitle(f'study {cfg.name}: optimisation history (dots: trials, line: best so far)')
     names.append(_save(plt, fig, out / 'history.png').name)
 
@@ -386,11 +398,7 @@ def write_figures(result, summary: Mapping, out: Path) -> list[str]:
         front = arr[pareto_front(pts)]
         front = front[np.argsort(front[:, 0])]
         ax.plot(front[:, 0], front[:, 1], '-o', ms=4, color=colors[family], label=family)
-    ax.set_xlabel(f'{xm} [{unit(xm) if xm in COLUMNS else "objective"}] (training mean)')
-    ax.set_ylabel(f'{ym} [{unit(ym) if ym in COLUMNS else "objective"}] (training mean)')
-    ax.set_xscale('log')
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    _finish_axes(ax, _training_mean_label(xm), _training_mean_label(ym), log='x')
     ax.set_title(f'study {cfg.name}: trials and their Pareto fronts')
     names.append(_save(plt, fig, out / 'pareto.png').name)
 
