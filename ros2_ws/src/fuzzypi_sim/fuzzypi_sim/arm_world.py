@@ -105,15 +105,7 @@ class ArmWorld(PhysicsClient):
         except pb.error as exc:
             raise ModelError(f'urdf_path: PyBullet cannot load {self._path}: {exc}') from exc
         self._read_model()
-        for link in range(-1, pb.getNumJoints(self.body, physicsClientId=c)):
-            pb.changeDynamics(
-                self.body,
-                link,
-                linearDamping=0.0,
-                angularDamping=0.0,
-                activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
-                physicsClientId=c,
-            )
+        self.set_undamped_links(self.body)
         for j, q in zip(self._arm, self.config.initial_arm, strict=True):
             pb.resetJointState(self.body, j, q, 0.0, physicsClientId=c)
         self._step = 0

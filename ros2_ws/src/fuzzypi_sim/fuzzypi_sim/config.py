@@ -101,44 +101,6 @@ def finite_tuple(values: Sequence[float], n: int, name: str) -> tuple[float, ...
     return out
 
 
-# WorldConfig fields as ROS parameters (see WorldConfig.from_parameters).
-PARAMETER_SCALARS = (
-    'urdf_path',
-    'ee_link',
-    'physics_step',
-    'payload_mass',
-    'payload_radius',
-    'friction',
-    'solver_iterations',
-    'settle_time',
-    'gyro_noise',
-    'accel_noise',
-    'noise_seed',
-    'fall_tilt',
-    'fall_height',
-    'encoder_noise',
-    'encoder_counts',
-    'transport_delay',
-    'arm_bandwidth_scale',
-    'arm_torque_scale',
-    'lower_body_stiffness_scale',
-    'lower_body_damping_scale',
-    'push_force',
-    'push_start',
-    'push_duration',
-    'payload_pickup_time',
-)
-PARAMETER_VECTORS = (
-    'initial_arm',
-    'arm_kv',
-    'arm_ki',
-    'payload_offset',
-    'gyro_bias',
-    'accel_bias',
-    'push_direction',
-    'foot_links',
-)
-PARAMETER_MAPS = ('hold_gains', 'joint_friction', 'hold_posture')  # one parameter per key
 # The realism settings (config/sim.yaml; a scenario's ``realism`` and ``payload`` sections):
 # each off at its default.
 REALISM = (
@@ -160,6 +122,30 @@ REALISM = (
     'push_duration',
     'payload_pickup_time',
 )
+_REALISM_VECTORS = ('gyro_bias', 'accel_bias', 'push_direction')
+# WorldConfig fields as ROS parameters (see WorldConfig.from_parameters).
+PARAMETER_SCALARS = (
+    'urdf_path',
+    'ee_link',
+    'physics_step',
+    'payload_mass',
+    'payload_radius',
+    'friction',
+    'solver_iterations',
+    'settle_time',
+    'fall_tilt',
+    'fall_height',
+    *(name for name in REALISM if name not in _REALISM_VECTORS),
+)
+PARAMETER_VECTORS = (
+    'initial_arm',
+    'arm_kv',
+    'arm_ki',
+    'payload_offset',
+    'foot_links',
+    *_REALISM_VECTORS,
+)
+PARAMETER_MAPS = ('hold_gains', 'joint_friction', 'hold_posture')  # one parameter per key
 # Realism that acts only after step 0 (the settled stance of step 0 does not depend on it), and
 # the fall thresholds (read only while stepping).
 SHAPES_THE_STANCE = (  # realism the settled stance of step 0 depends on

@@ -58,6 +58,7 @@ class DriverNode(Node):
             self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, False)])
         params = self._declare_driver_params()
         self.plant = make_plant(self)
+        self.get_logger().info(str(self.plant))
         self.core = DriverCore(params, self.plant, self, self.get_logger())
 
         self._pub_clock = contract_publisher(self, Clock, '/clock')

@@ -33,16 +33,8 @@ def kinematic_config(node: Node) -> KinematicConfig:
     )
 
 
-def make_arm(node: Node) -> KinematicArm:
-    arm = KinematicArm(kinematic_config(node))
-    node.get_logger().info(
-        f'kinematic mock plant: {arm.config.urdf_path}, payload {arm.config.payload_mass} kg'
-    )
-    return arm
-
-
 def main(args: list[str] | None = None) -> int:
-    return run('mock_driver', make_arm, args)
+    return run('mock_driver', lambda node: KinematicArm(kinematic_config(node)), args)
 
 
 if __name__ == '__main__':

@@ -253,6 +253,21 @@ class PhysicsClient:
         )
         return c
 
+    def set_undamped_links(self, body: int, **dynamics: float) -> None:
+        """Every link of ``body``: no artificial damping, never asleep, and the further
+        ``changeDynamics`` settings ``dynamics`` (e.g. ``lateralFriction``)."""
+        c = self._client
+        for link in range(-1, pb.getNumJoints(body, physicsClientId=c)):
+            pb.changeDynamics(
+                body,
+                link,
+                linearDamping=0.0,
+                angularDamping=0.0,
+                activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
+                physicsClientId=c,
+                **dynamics,
+            )
+
     def close(self) -> None:
         if self._client is not None and self._client >= 0:
             with contextlib.suppress(pb.error):

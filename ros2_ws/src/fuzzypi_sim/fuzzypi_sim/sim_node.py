@@ -37,13 +37,7 @@ def world_config(node: Node) -> WorldConfig:
 
 
 def make_world(node: Node) -> HumanoidWorld:
-    world = HumanoidWorld(world_config(node))
-    c = world.config
-    node.get_logger().info(
-        f'PyBullet world: {c.urdf_path}, physics_step {c.physics_step} s x {c.physics_steps}, '
-        f'payload {c.payload_mass} kg at {list(c.payload_offset)} m in {c.ee_link}'
-    )
-    return world
+    return HumanoidWorld(world_config(node))
 
 
 def main(args: list[str] | None = None) -> int:

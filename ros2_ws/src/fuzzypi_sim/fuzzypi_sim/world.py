@@ -263,17 +263,7 @@ class HumanoidWorld(PhysicsClient):
         self._damping = t.damping
         self._integral_limit = t.integral_limit
         self._upper_body, self._implicit = t.upper_body, t.implicit
-        # Every link: no artificial damping, no sleeping; feet and ground get friction.
-        for link in range(-1, n):
-            pb.changeDynamics(
-                self.body,
-                link,
-                linearDamping=0.0,
-                angularDamping=0.0,
-                activationState=pb.ACTIVATION_STATE_DISABLE_SLEEPING,
-                lateralFriction=cfg.friction,
-                physicsClientId=c,
-            )
+        self.set_undamped_links(self.body, lateralFriction=cfg.friction)  # feet and ground
         # PyBullet's velocity motors, target 0: with max force = the joint's friction they are
         # its Coulomb friction (an implicit constraint, resisting motion up to that torque); on
         # every other joint force 0 disables them. All actuation is the torques we apply.
@@ -569,6 +559,13 @@ class HumanoidWorld(PhysicsClient):
     @property
     def upper_body_links(self) -> list[int]:
         return list(self._upper_body)
+
+    def __str__(self) -> str:
+        c = self.config
+        return (
+            f'PyBullet world: {c.urdf_path}, physics_step {c.physics_step} s x {c.physics_steps}, '
+            f'payload {c.payload_mass} kg at {list(c.payload_offset)} m in {c.ee_link}'
+        )
 
     def close(self) -> None:
         super().close()
