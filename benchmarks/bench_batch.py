@@ -92,22 +92,27 @@ def run() -> list[BenchResult]:
         f'wall clock: warm {median(warm, 1):.2f}x, cold {median(cold, 1):.2f}x, bare '
         f'{median(bare, 1):.2f}x real time'
     )
-    return [
-        BenchResult(
-            'batch: 10 s reach per CPU s, warm (settle restored)',
-            median(warm, 0),
+
+    def against_bare(start: str, samples, **fields) -> BenchResult:
+        return BenchResult(
+            f'batch: 10 s reach per CPU s, {start}',
+            median(samples, 0),
             'x real time',
             peer='bare stepSimulation, same model',
             peer_value=median(bare, 0),
+            **fields,
+        )
+
+    return [
+        against_bare(
+            'warm (settle restored)',
+            warm,
             goal='>= 4x real time per core; ratio >= 0.63',
             note=f'{where}; {walls}',
         ),
-        BenchResult(
-            'batch: 10 s reach per CPU s, cold (settle simulated)',
-            median(cold, 0),
-            'x real time',
-            peer='bare stepSimulation, same model',
-            peer_value=median(bare, 0),
+        against_bare(
+            'cold (settle simulated)',
+            cold,
             note='the first run of a settle key in a process: the 4 s settle before the reach',
         ),
     ]

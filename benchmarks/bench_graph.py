@@ -18,8 +18,8 @@ Variants, each one real run measured in the same ``make bench`` (no number is ca
 Rate = ``stop_after`` / (wall time from the sim's ``lockstep: graph complete, publishing step 0``
 to its ``finished: sim_time=...`` log line), both times read from the log stamps (system clock,
 ns); start-up (imports, URDF, the 4 s settle of the stance) is left out, as it is for no run of
-the batch either: the batch's rate is timed around ``simulate_case``, world building included, and its
-stepping alone is in the note. CPU per node = utime+stime of the node process over that same
+the batch either: the batch's rate is timed around ``simulate_case``, world building included,
+and its stepping alone is in the note. CPU per node = utime+stime of the node process over that same
 window (/proc/<pid>/stat at step 0 and at ``finished``); the note gives the whole-life figure
 (``os.wait4`` rusage, start-up included; run_node.sh execs the node so its pid is the node's).
 

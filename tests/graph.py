@@ -7,16 +7,21 @@ benchmarks use); this module adds a temporary log file per node and the test hel
 from __future__ import annotations
 
 import os
+import subprocess
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from subprocess import Popen
+from typing import Any
 
+import yaml
 from fuzzypi_experiments import supervisor
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN_NODE = ROOT / 'scripts' / 'run_node.sh'
+RUN_EXPERIMENT = ROOT / 'scripts' / 'run_experiment.sh'
 CONFIG = ROOT / 'config'
 
 
@@ -54,6 +59,49 @@ class NodeProcess(supervisor.NodeProcess):
         return self.popen
 
 
+class BackgroundNode:
+    """A test-side rclpy node on a context of its own, spun in a daemon thread from ``start()``
+    until ``close()``. A subclass creates its subscriptions on ``self.node``, then starts."""
+
+    def __init__(self, name: str) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._stop = False
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        import rclpy
+
+        self._stop = True
+        self._thread.join(5.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def run_experiment(*args: str, timeout: float = 600.0) -> subprocess.CompletedProcess:
+    """``scripts/run_experiment.sh ARGS`` to its end; the test fails with the tail of its output
+    unless it exits 0."""
+    result = subprocess.run(
+        [str(RUN_EXPERIMENT), *args], capture_output=True, text=True, timeout=timeout
+    )
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    return result
+
+
 def wait_until(
     predicate: Callable[[], bool], timeout: float, what: str, poll: float = 0.05
 ) -> None:
@@ -64,3 +112,18 @@ def wait_until(
             return
         time.sleep(poll)
     raise AssertionError(f'timed out after {timeout:.1f} s waiting for {what}')
+
+
+def effective_parameters(
+    node: Any, spin: Callable[[], object], node_name: str, timeout: float = 10.0
+) -> dict:
+    """What ``node_name`` latches on ``~/effective_parameters`` (parsed), read by the test's own
+    rclpy ``node`` with the contract's latched QoS; ``spin`` spins ``node`` once."""
+    from fuzzypi_common.qos import LATCHED_QOS
+    from std_msgs.msg import String
+
+    docs: list = []
+    topic = f'/{node_name}/effective_parameters'
+    node.create_subscription(String, topic, docs.append, LATCHED_QOS)
+    wait_until(lambda: spin() or bool(docs), timeout, f'the latched {topic}')
+    return yaml.safe_load(docs[-1].data)

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 import yaml
-from graph import CONFIG, NodeProcess, wait_until
+from graph import CONFIG, NodeProcess, effective_parameters, wait_until
 
 pytestmark = pytest.mark.graph
 
@@ -192,8 +192,6 @@ def test_parameter_changes_are_validated_and_what_runs_is_latched(ros):
     republished on ~/effective_parameters (latched: a late subscriber still gets it)."""
     from rclpy.parameter import Parameter
     from rclpy.parameter_client import AsyncParameterClient
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    from std_msgs.msg import String
 
     driver = Driver(ros)
     with NodeProcess(
@@ -216,17 +214,7 @@ def test_parameter_changes_are_validated_and_what_runs_is_latched(ros):
         assert not frozen.successful and 'restart' in frozen.reason
         assert set_params(Parameter('speed_limit', value=0.3)).successful
 
-        latched = QoSProfile(
-            depth=1,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        )
-        docs: list = []
-        driver.node.create_subscription(
-            String, '/fuzzy_pi_node/effective_parameters', docs.append, latched
-        )
-        wait_until(lambda: driver.spin() or bool(docs), 10.0, 'the latched effective parameters')
-        effective = yaml.safe_load(docs[-1].data)
+        effective = effective_parameters(driver.node, driver.spin, 'fuzzy_pi_node')
         assert effective['node'] == 'fuzzy_pi_node'
         assert effective['parameters']['speed_limit'] == 0.3
         assert effective['parameters']['kp'] == [1.0, 1.0, 1.0]

@@ -183,12 +183,18 @@ def test_scheduled_gains_stay_in_range_and_match_the_engine():
     assert len({round(o.axes[2].kp, 6) for o in outs}) > 10  # the gains really move
 
 
+def jittered_inputs(seed: int, steps: int):
+    """(step, hand position, torso momentum) of ``steps`` steps: the hand jitters by up to 5 cm
+    about START, the momentum's Y by up to 3e-3 N m s (seeded)."""
+    rng = random.Random(seed)
+    for k in range(steps):
+        pos = [s + rng.uniform(-0.05, 0.05) for s in START]
+        yield k, pos, (0.0, rng.uniform(-0.003, 0.003), 0.0)
+
+
 def test_equal_stamp_is_recomputed_idempotently():
     a, b = controller(), controller()
-    rng = random.Random(5)
-    for k in range(300):
-        pos = [s + rng.uniform(-0.05, 0.05) for s in START]
-        h = (0.0, rng.uniform(-0.003, 0.003), 0.0)
+    for k, pos, h in jittered_inputs(5, 300):
         out_a = a.update(k * DT, pos, h)
         out_b = b.update(k * DT, pos, h)
         again = b.update(k * DT, pos, h)
@@ -200,10 +206,7 @@ def test_equal_stamp_is_recomputed_idempotently():
 
 def test_older_stamp_and_nan_are_rejected_counted_and_leave_the_state_alone():
     a, b = controller(), controller()
-    rng = random.Random(9)
-    for k in range(200):
-        pos = [s + rng.uniform(-0.05, 0.05) for s in START]
-        h = (0.0, rng.uniform(-0.003, 0.003), 0.0)
+    for k, pos, h in jittered_inputs(9, 200):
         ref = a.update(k * DT, pos, h)
         if k % 10 == 5:
             old = b.update((k - 3) * DT, pos, h)

@@ -23,7 +23,7 @@ from fuzzypi_msgs.msg import FuzzyPIState
 from fuzzypi_sim.config import WorldConfig
 from fuzzypi_sim.world import HumanoidWorld
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
-from graph import ROOT, RUN_NODE, NodeProcess, wait_until
+from graph import RUN_NODE, NodeProcess, run_experiment, wait_until
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from test_sim_node import QOS, Peer, driver_args, step_of
@@ -257,22 +257,11 @@ def test_the_paper_graph_runs_and_records_on_the_estimate(tmp_path):
     graph, the truth recorded beside the estimate; every step once, the estimate within the
     issue's 2 mm, and replay_check recomputes the controller side identically from the bag."""
     steps = 300  # 1.2 s
-    result = subprocess.run(
-        [
-            str(ROOT / 'scripts' / 'run_experiment.sh'),
-            '--only',
-            'mass_fuzzy_pi_estimated',
-            '--duration',
-            '1.2',
-            '--bags',
-            str(tmp_path),
-            '--no-analysis',
-        ],
-        capture_output=True,
-        text=True,
+    run_experiment(
+        *('--only', 'mass_fuzzy_pi_estimated', '--duration', '1.2'),
+        *('--bags', str(tmp_path), '--no-analysis'),
         timeout=300,
     )
-    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     bag = tmp_path / 'mass_fuzzy_pi_estimated'
     with BagReader(bag) as reader:
         counts = {name: t.count for name, t in reader.topics.items()}

@@ -16,10 +16,9 @@ from fuzzypi_bag.reader import BagReader
 from fuzzypi_experiments.batch import simulate_case
 from fuzzypi_experiments.experiment import experiment_cases
 from fuzzypi_experiments.runs import load_run
-from graph import ROOT, wait_until
+from graph import ROOT, RUN_EXPERIMENT, run_experiment, wait_until
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
-RUN = ROOT / 'scripts' / 'run_experiment.sh'
 DURATION = 1.2  # s of sim time per run: 300 control steps
 STEPS = round(DURATION / 0.004)
 
@@ -32,21 +31,10 @@ def short_experiment(tmp_path_factory) -> Path:
     experiment['duration'] = DURATION
     experiment['metric_start'] = 0.6
     (base / 'experiment.yaml').write_text(yaml.safe_dump(experiment))
-    result = subprocess.run(
-        [
-            str(RUN),
-            '--experiment',
-            str(base / 'experiment.yaml'),
-            '--bags',
-            str(base / 'bags'),
-            '--results',
-            str(base / 'results'),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=600,
+    run_experiment(
+        *('--experiment', str(base / 'experiment.yaml')),
+        *('--bags', str(base / 'bags'), '--results', str(base / 'results')),
     )
-    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     return base
 
 
@@ -148,7 +136,7 @@ def _our_processes(marker: str) -> list[tuple[int, str]]:
 def _start(tmp_path: Path, duration: float) -> subprocess.Popen:
     return subprocess.Popen(
         [
-            str(RUN),
+            str(RUN_EXPERIMENT),
             '--only',
             'mass_fuzzy_pi',
             '--duration',

@@ -9,18 +9,15 @@ with ``lockstep_min_subscribers:=2`` the sim publishes step 0 only once it is th
 
 from __future__ import annotations
 
-import threading
 import time
 
 import numpy as np
 import pytest
-import rclpy
 from fuzzypi_experiments.batch import simulate_case
 from fuzzypi_experiments.experiment import Case
 from fuzzypi_msgs.msg import FuzzyPIState
 from geometry_msgs.msg import Vector3Stamped
-from graph import NodeProcess, wait_until
-from rclpy.executors import SingleThreadedExecutor
+from graph import BackgroundNode, NodeProcess, wait_until
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
@@ -49,13 +46,11 @@ def _params(*files: str) -> list[str]:
     return args
 
 
-class StateListener:
+class StateListener(BackgroundNode):
     """A test-side node, spun in a thread on a context of its own, keeping /fuzzy_pi/state."""
 
     def __init__(self) -> None:
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('composed_test_listener', context=self.context)
+        super().__init__('composed_test_listener')
         self.states: list[FuzzyPIState] = []
         self.node.create_subscription(FuzzyPIState, '/fuzzy_pi/state', self.states.append, QOS)
         # Counted by the sim's lockstep start condition (2 subscribers on each).
@@ -63,21 +58,7 @@ class StateListener:
         self.node.create_subscription(
             Vector3Stamped, '/torso/angular_momentum', lambda _m: None, QOS
         )
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = False
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        while not self._stop and self.context.ok():
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def close(self) -> None:
-        self._stop = True
-        self._thread.join(timeout=5)
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
+        self.start()
 
     def measured(self) -> np.ndarray:
         states = sorted(self.states, key=lambda m: (m.header.stamp.sec, m.header.stamp.nanosec))

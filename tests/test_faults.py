@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-import threading
-
 import pytest
-import rclpy
 from fuzzypi_msgs.msg import FuzzyPIState
-from graph import CONFIG, NodeProcess, wait_until
-from rclpy.executors import SingleThreadedExecutor
+from graph import CONFIG, BackgroundNode, NodeProcess, wait_until
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
@@ -24,13 +20,11 @@ def params(*own: str) -> list[str]:
     return args
 
 
-class Listener:
+class Listener(BackgroundNode):
     """The test's view of the graph: every command and controller state, in arrival order."""
 
     def __init__(self) -> None:
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('fault_listener', context=self.context)
+        super().__init__('fault_listener')
         self.commands: list[list[float]] = []
         self.states: list[FuzzyPIState] = []
         self.node.create_subscription(
@@ -38,26 +32,11 @@ class Listener:
             lambda m: self.commands.append(list(m.data)), QOS,
         )  # fmt: skip
         self.node.create_subscription(FuzzyPIState, '/fuzzy_pi/state', self.states.append, QOS)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._stop = False
-        self._thread.start()
+        self.start()
 
     def sees(self, *topics: str) -> bool:
         """Whether the graph shows a publisher on each of ``topics`` to this listener."""
         return all(self.node.count_publishers(t) >= 1 for t in topics)
-
-    def _spin(self) -> None:
-        while not self._stop:
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def close(self) -> None:
-        self._stop = True
-        self._thread.join(5.0)
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
 
 
 def run_sim(payload: float = 5.0) -> int:

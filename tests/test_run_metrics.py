@@ -4,7 +4,6 @@ and the same numbers from a recorded graph run's bag as from the batch run of th
 from __future__ import annotations
 
 import math
-import subprocess
 
 import numpy as np
 import pytest
@@ -20,7 +19,7 @@ from fuzzypi_experiments.run_metrics import (
     run_metrics,
 )
 from fuzzypi_experiments.runs import RunSeries, load_run
-from graph import ROOT
+from graph import ROOT, run_experiment
 
 SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])  # counter-clockwise
 
@@ -158,22 +157,10 @@ def test_a_bag_and_the_batch_run_give_the_same_metrics(tmp_path):
     experiment['record_topics'] = list(experiment['record_topics']) + TOPICS
     experiment.pop('estimator', None)
     (tmp_path / 'experiment.yaml').write_text(yaml.safe_dump(experiment))
-    result = subprocess.run(
-        [
-            str(ROOT / 'scripts' / 'run_experiment.sh'),
-            '--experiment',
-            str(tmp_path / 'experiment.yaml'),
-            '--bags',
-            str(tmp_path / 'bags'),
-            '--duration',
-            str(DURATION),
-            '--no-analysis',
-        ],
-        capture_output=True,
-        text=True,
-        timeout=600,
+    run_experiment(
+        *('--experiment', str(tmp_path / 'experiment.yaml'), '--bags', str(tmp_path / 'bags')),
+        *('--duration', str(DURATION), '--no-analysis'),
     )
-    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     bag = tmp_path / 'bags' / 'mass_fuzzy_pi'
 
     batch = simulate_case(Case('mass', 5.0, 'fuzzy_pi'), DURATION)

@@ -31,6 +31,12 @@ pytestmark = pytest.mark.graph
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 PERIOD_NS = 4_000_000
 PARAMS = ['--params-file', 'config/robot.yaml', '--params-file', 'config/sim.yaml']
+# Knees and hips not held, no settling: the robot falls as soon as it is stepped.
+FALLS_AT_ONCE = {
+    'settle_time': 0.0,
+    'hold_gains.knee_pitch': '[0.0, 0.0]',
+    'hold_gains.hip_pitch': '[0.0, 0.0]',
+}
 
 
 def driver_args(**overrides: object) -> list[str]:
@@ -312,11 +318,7 @@ def test_a_fall_is_reported_on_diagnostics_and_ends_the_run_with_an_error_code()
         NodeProcess(
             'fuzzypi_sim',
             'sim_node',
-            driver_args(
-                stop_after=10.0,
-                settle_time=0.0,
-                **{'hold_gains.knee_pitch': '[0.0, 0.0]', 'hold_gains.hip_pitch': '[0.0, 0.0]'},
-            ),
+            driver_args(stop_after=10.0, **FALLS_AT_ONCE),
         ) as node,
     ):
         peer.spin_until(lambda: not node.alive(), 60.0, 'sim_node to stop after the fall')
@@ -389,10 +391,7 @@ def test_a_fall_keeps_the_node_up_and_reset_stands_the_robot_up_again():
         NodeProcess(
             'fuzzypi_sim',
             'sim_node',
-            driver_args(
-                settle_time=0.0,
-                **{'hold_gains.knee_pitch': '[0.0, 0.0]', 'hold_gains.hip_pitch': '[0.0, 0.0]'},
-            ),
+            driver_args(**FALLS_AT_ONCE),
         ) as node,
     ):
         fallen = lambda: any(s.message == 'fallen' for d in peer.diagnostics for s in d.status)  # noqa: E731

@@ -12,7 +12,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import yaml
-from graph import CONFIG, NodeProcess, wait_until
+from graph import CONFIG, NodeProcess, effective_parameters, wait_until
 from test_controllers_node_dds import START, Driver
 
 pytestmark = pytest.mark.graph
@@ -38,8 +38,6 @@ def test_tuned_fuzzy_pi_file_runs_unchanged_in_the_node(ros, tmp_path):
     from fuzzypi_experiments.params import node_parameters
     from fuzzypi_experiments.study import load_study
     from fuzzypi_experiments.study_report import write_parameter_files
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    from std_msgs.msg import String
 
     cfg = load_study(STUDY)
     best = {'fuzzy_pi_ff': {'number': 7, 'params': KNOBS, 'values': [1.5]}}
@@ -56,17 +54,7 @@ def test_tuned_fuzzy_pi_file_runs_unchanged_in_the_node(ros, tmp_path):
         with NodeProcess('fuzzypi_control', 'fuzzy_pi_node', args) as proc:
             wait_until(lambda: driver.connected() or not proc.alive(), 20.0, 'the node on DDS')
             assert proc.alive(), proc.output()
-            latched = QoSProfile(
-                depth=1,
-                reliability=ReliabilityPolicy.RELIABLE,
-                durability=DurabilityPolicy.TRANSIENT_LOCAL,
-            )
-            docs: list = []
-            driver.node.create_subscription(
-                String, '/fuzzy_pi_node/effective_parameters', docs.append, latched
-            )
-            wait_until(lambda: driver.spin() or bool(docs), 10.0, 'the effective parameters')
-            effective = yaml.safe_load(docs[-1].data)
+            effective = effective_parameters(driver.node, driver.spin, 'fuzzy_pi_node')
             params = effective['parameters']
             assert params['kp'] == [2.2, 1.0, 3.1] and params['ki'] == [1.7, 0.3, 0.9]
             assert params['feedforward'] is True and params['mode'] == 'fuzzy_pi'

@@ -152,7 +152,9 @@ class KinematicArm:
         )
 
     def __str__(self) -> str:
-        return f'kinematic mock plant: {self.config.urdf_path}, payload {self.config.payload_mass} kg'
+        return (
+            f'kinematic mock plant: {self.config.urdf_path}, payload {self.config.payload_mass} kg'
+        )
 
     def close(self) -> None:
         """Nothing to release; the same interface as the physics world."""
