@@ -31,12 +31,6 @@ pytestmark = pytest.mark.graph
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 PERIOD_NS = 4_000_000
 PARAMS = ['--params-file', 'config/robot.yaml', '--params-file', 'config/sim.yaml']
-# Knees and hips not held, no settling: the robot falls as soon as it is stepped.
-FALLS_AT_ONCE = {
-    'settle_time': 0.0,
-    'hold_gains.knee_pitch': '[0.0, 0.0]',
-    'hold_gains.hip_pitch': '[0.0, 0.0]',
-}
 
 
 def driver_args(**overrides: object) -> list[str]:
@@ -44,6 +38,14 @@ def driver_args(**overrides: object) -> list[str]:
     for key, value in overrides.items():
         args += ['-p', f'{key}:={value}']
     return args
+
+
+def falling_sim(**overrides: object) -> NodeProcess:
+    """sim_node with the knees and hips not held and no settling: the robot falls at once."""
+    falls = {'hold_gains.knee_pitch': '[0.0, 0.0]', 'hold_gains.hip_pitch': '[0.0, 0.0]'}
+    return NodeProcess(
+        'fuzzypi_sim', 'sim_node', driver_args(settle_time=0.0, **falls, **overrides)
+    )
 
 
 def step_of(msg) -> int:
@@ -313,14 +315,7 @@ def test_negative_watchdog_timeout_is_refused_at_start():
 
 
 def test_a_fall_is_reported_on_diagnostics_and_ends_the_run_with_an_error_code():
-    with (
-        Peer(lambda k: [0.0] * 7) as peer,
-        NodeProcess(
-            'fuzzypi_sim',
-            'sim_node',
-            driver_args(stop_after=10.0, **FALLS_AT_ONCE),
-        ) as node,
-    ):
+    with Peer(lambda k: [0.0] * 7) as peer, falling_sim(stop_after=10.0) as node:
         peer.spin_until(lambda: not node.alive(), 60.0, 'sim_node to stop after the fall')
         log = node.output()
         assert node.proc.returncode == 3, log
@@ -386,14 +381,7 @@ def test_diagnostics_count_every_kind_of_bad_command():
 
 
 def test_a_fall_keeps_the_node_up_and_reset_stands_the_robot_up_again():
-    with (
-        Peer(lambda k: [0.0] * 7) as peer,
-        NodeProcess(
-            'fuzzypi_sim',
-            'sim_node',
-            driver_args(**FALLS_AT_ONCE),
-        ) as node,
-    ):
+    with Peer(lambda k: [0.0] * 7) as peer, falling_sim() as node:
         fallen = lambda: any(s.message == 'fallen' for d in peer.diagnostics for s in d.status)  # noqa: E731
         peer.spin_until(fallen, 60.0, 'the fall on /diagnostics')
         assert node.alive(), node.output()  # no stop_after: the node stays up

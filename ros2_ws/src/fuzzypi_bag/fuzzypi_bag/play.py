@@ -18,15 +18,12 @@ type is not installed here: one-line error, exit code 1; other topics of uninsta
 
 from __future__ import annotations
 
-import queue
 import signal
 import sys
-import threading
 import time
-from collections.abc import Iterator
 
 import rclpy
-from fuzzypi_common.stamps import period_ns, seconds, set_stamp
+from fuzzypi_common.stamps import set_stamp
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -35,54 +32,11 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 
-from .errors import BagError, ConfigError, DefinitionError, UnknownTypeError
+from .errors import BagError
+from .play_core import StartWhen, check_settings, paced, played_topics
 from .qos import publisher_qos
 from .reader import BagReader
-from .topics import CLOCK_TOPIC, message_class
-
-SPIN_S = 0.0003  # busy-wait this close to a deadline: time.sleep overshoots ~0.1 ms
-READ_AHEAD = 2000  # messages read ahead of the clock by a thread (a chunk takes up to ~8 ms)
-
-
-def read_ahead(messages: Iterator, stop: list[bool]) -> Iterator:
-    """Iterate ``messages`` from a thread, so loading a chunk never delays a due message."""
-    q: queue.Queue = queue.Queue(maxsize=READ_AHEAD)
-    end = object()
-
-    def fill() -> None:
-        try:
-            for item in messages:
-                while not stop:
-                    try:
-                        q.put(item, timeout=0.1)
-                        break
-                    except queue.Full:
-                        continue
-                if stop:
-                    return
-            q.put(end)
-        except BagError as exc:  # handed to the playing thread
-            q.put(exc)
-
-    thread = threading.Thread(target=fill, name='bag_read_ahead', daemon=True)
-    thread.start()
-    while True:
-        item = q.get()
-        if item is end:
-            return
-        if isinstance(item, BagError):
-            raise item
-        yield item
-
-
-def sleep_until(target: float, stop: list[bool]) -> None:
-    """Sleep until ``time.monotonic() >= target`` (or a stop is asked for)."""
-    while not stop:
-        left = target - time.monotonic()
-        if left <= 0:
-            return
-        if left > SPIN_S:
-            time.sleep(min(left - SPIN_S, 0.1))
+from .topics import CLOCK_TOPIC
 
 
 class Player(Node):
@@ -100,49 +54,21 @@ class Player(Node):
         self.wait_timeout = self.declare_parameter('wait_timeout', 10.0).value
         self.settle = self.declare_parameter('discovery_settle', 3.0).value
         depth = self.declare_parameter('queue_depth', 100).value
-        if not path:
-            raise ConfigError('no bag given (argument or parameter bag).')
-        if not self.rate > 0:
-            raise ConfigError(f'rate must be positive, not {self.rate}.')
-        if self.offset < 0:
-            raise ConfigError(f'start_offset must not be negative, not {self.offset}.')
+        check_settings(path, self.rate, self.offset)
         self.bag = BagReader(path)
-        missing = [t for t in wanted if t not in self.bag.topics]
-        if missing:
-            raise ConfigError(f'{path}: no topic(s) {missing} in the bag.')
-        names = wanted or sorted(self.bag.topics)
-        if self.publish_clock:
-            names = [t for t in names if t != CLOCK_TOPIC]
-        self.pubs = {}
-        self.skipped: dict[str, str] = {}  # topic -> type not installed here
-        for topic in names:
-            info = self.bag.topics[topic]
-            try:
-                cls = message_class(info.msgtype)
-            except DefinitionError as exc:
-                if wanted:  # asked for by name: say so and stop
-                    raise UnknownTypeError(
-                        f'{path}: topic {topic} has type {info.msgtype!r}, which is not '
-                        'installed here; cannot publish it (select other topics with '
-                        '-p topics:=...).'
-                    ) from exc
-                self.skipped[topic] = info.msgtype
-                continue
-            qos = publisher_qos(info.qos_profiles, default_depth=depth)
-            self.pubs[topic] = self.create_publisher(cls, topic, qos)
-        if self.skipped and not self.pubs:
-            raise UnknownTypeError(
-                f'{path}: no topic of an installed type; not installed here: '
-                + ', '.join(f'{t} [{m}]' for t, m in self.skipped.items())
+        classes, skipped = played_topics(self.bag, wanted, self.publish_clock, path)
+        self.pubs = {
+            topic: self.create_publisher(
+                cls, topic, publisher_qos(self.bag.topics[topic].qos_profiles, default_depth=depth)
             )
-        if self.skipped:  # e.g. /tf: tf2_msgs has no wheel, the bag holds it for viewers
+            for topic, cls in classes.items()
+        }
+        if skipped:  # e.g. /tf: tf2_msgs has no wheel, the bag holds it for viewers
             self.get_logger().warn(
                 'not replaying (type not installed here): '
-                + ', '.join(
-                    f'{t} [{m}] ({self.bag.topics[t].count})' for t, m in self.skipped.items()
-                )
+                + ', '.join(f'{t} [{m}] ({self.bag.topics[t].count})' for t, m in skipped.items())
             )
-        self.played = [t for t in names if t in self.pubs]
+        self.played = list(self.pubs)
         self.clock_pub = None
         if self.publish_clock:
             qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
@@ -159,18 +85,13 @@ class Player(Node):
         if self.clock_pub is not None:
             pubs[CLOCK_TOPIC] = self.clock_pub
         start = time.monotonic()
-        seen: list[tuple[int, int]] = []
-        changed = start
+        start_when = StartWhen(self.wait_subs, self.settle, start)
         while not stop and time.monotonic() - start < self.wait_timeout:
             now = time.monotonic()
             counts = [
                 (p.get_subscription_count(), self.count_subscribers(t)) for t, p in pubs.items()
             ]
-            nodes = len(self.get_node_names())  # a node appearing: its subscriptions may follow
-            if [*counts, (nodes, 0)] != seen:
-                seen, changed = [*counts, (nodes, 0)], now
-            matched = all(m >= max(self.wait_subs, g) for m, g in counts)
-            if matched and now - changed >= self.settle:
+            if start_when.ready(counts, len(self.get_node_names()), now):
                 self.get_logger().info(
                     f'{sum(m for m, _ in counts)} subscription(s) matched on {len(pubs)} '
                     f'topic(s) after {now - start:.1f} s'
@@ -183,17 +104,9 @@ class Player(Node):
         )
 
     def play_once(self, stop: list[bool]) -> None:
-        start_ns = self.bag.start_ns + period_ns(self.offset)
-        clock_ns = -1
-        t0 = None
-        for m in read_ahead(self.bag.raw(self.played, start_ns=start_ns), stop):
-            if stop:
-                return
-            if t0 is None:
-                t0 = time.monotonic() - seconds(m.log_time - start_ns) / self.rate
-            sleep_until(t0 + seconds(m.log_time - start_ns) / self.rate, stop)
-            if self.clock_pub is not None and m.log_time > clock_ns:
-                clock_ns = m.log_time
+        with_clock = self.clock_pub is not None
+        for m, clock_ns in paced(self.bag, self.played, self.offset, self.rate, stop, with_clock):
+            if clock_ns is not None:
                 msg = Clock()
                 set_stamp(msg.clock, clock_ns)
                 self.clock_pub.publish(msg)

@@ -128,15 +128,16 @@ class Recording:
 
         def on_message(data: bytes, info: Mapping) -> None:
             self.received += 1
-            if channels[0] is None:
-                channels[0] = self._register(topic, msgtype)
+            ch = channels[0]
+            if ch is None:
+                ch = channels[0] = self._register(topic, msgtype)
                 self._log.info(f'recording {topic} [{msgtype}] (subscribed ahead)')
             if topic not in self.first_sequence:
                 self._first_message(topic, info, latched)
             if sim_time:
                 if self.sim_ns is None and latched:
                     # A latched message (sent once, at start) is kept for the first /clock.
-                    self.held_for_clock.append((channels[0], info['source_timestamp'], data))
+                    self.held_for_clock.append((ch, info['source_timestamp'], data))
                     return
                 if self.sim_ns is None:
                     self.dropped_before_clock[topic] = self.dropped_before_clock.get(topic, 0) + 1
@@ -147,7 +148,7 @@ class Recording:
                 log_time = self.sim_ns
             else:
                 log_time = info['received_timestamp']
-            writer.write(channels[0], log_time, info['source_timestamp'], data)
+            writer.write(ch, log_time, info['source_timestamp'], data)
             if scene is not None and topic in scene.inputs:
                 scene.feed(writer, topic, log_time, data)
 
