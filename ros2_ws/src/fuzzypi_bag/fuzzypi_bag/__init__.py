@@ -13,7 +13,8 @@ Executables (``scripts/run_node.sh fuzzypi_bag <exe>``; one-command wrappers
 
 ROS-free modules: :mod:`~fuzzypi_bag.reader` (analysis API: topics, messages, numpy arrays),
 :mod:`~fuzzypi_bag.storage` (the writer), :mod:`~fuzzypi_bag.metadata`,
-:mod:`~fuzzypi_bag.msgdefs` (ros2msg definitions, rosbags typestores).
+:mod:`~fuzzypi_bag.msgdefs` (ros2msg definitions, rosbags typestores), and the cores of the two
+nodes: :mod:`~fuzzypi_bag.record_core` and :mod:`~fuzzypi_bag.play_core`.
 The test-side helpers (a scripted publisher, a raw counting subscriber) are in ``tests/``:
 ``bag_synth.py`` and ``bag_counter.py``.
 """
