@@ -83,14 +83,7 @@ class Recorder(Node):
                 else ReliabilityPolicy.BEST_EFFORT
             )
             qos = QoSProfile(depth=s.queue_depth, reliability=reliability)
-            self.subs[CLOCK_TOPIC] = self.create_subscription(
-                ClockMsg,
-                CLOCK_TOPIC,
-                self._on_clock,
-                qos,
-                raw=True,
-                event_callbacks=NO_SUBSCRIPTION_EVENTS,
-            )
+            self._raw_subscription(ClockMsg, CLOCK_TOPIC, self._on_clock, qos)
         for topic, (msgtype, latched) in s.declared.items():
             if s.selected(topic) and not (topic == CLOCK_TOPIC and s.sim_time):
                 self._presubscribe(topic, msgtype, latched)  # (/clock: subscribed above)
@@ -147,14 +140,7 @@ class Recorder(Node):
             durability=durability,
         )
         callback = self.recording.topic_callback(topic, None, msgtype, latched)
-        self.subs[topic] = self.create_subscription(
-            message_class(msgtype),
-            topic,
-            callback,
-            qos,
-            raw=True,
-            event_callbacks=NO_SUBSCRIPTION_EVENTS,
-        )
+        self._raw_subscription(message_class(msgtype), topic, callback, qos)
         self.get_logger().info(
             f'subscribed ahead to {topic} [{msgtype}] reliable/{durability.name.lower()}'
         )
@@ -167,12 +153,15 @@ class Recorder(Node):
         qos = subscription_qos(offered, self.settings.queue_depth)
         latched = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
         callback = self.recording.topic_callback(topic, channel, msgtype, latched)
-        self.subs[topic] = self.create_subscription(
-            cls, topic, callback, qos, raw=True, event_callbacks=NO_SUBSCRIPTION_EVENTS
-        )
+        self._raw_subscription(cls, topic, callback, qos)
         self.get_logger().info(
             f'recording {topic} [{msgtype}] {qos.reliability.name.lower()}/'
             f'{qos.durability.name.lower()} ({len(offered)} publisher(s))'
+        )
+
+    def _raw_subscription(self, cls: type, topic: str, callback, qos: QoSProfile) -> None:
+        self.subs[topic] = self.create_subscription(
+            cls, topic, callback, qos, raw=True, event_callbacks=NO_SUBSCRIPTION_EVENTS
         )
 
     def _on_clock(self, data: bytes, info: dict) -> None:
