@@ -70,6 +70,7 @@ class Recorder(Node):
             scene = SceneRecording(self)
         self.writer = BagWriter(Path(s.output), s.writer)
         self.recording = Recording(s, self.writer, self._register, self.get_logger(), scene)
+        self.qos_watch = QosWatch(self)  # warns of a peer whose QoS cannot match ours
         self.skipped: set[str] = set()
         self.subs: dict[str, object] = {}
         if s.sim_time:
@@ -90,7 +91,6 @@ class Recorder(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(s.discovery_period, self.discover, clock=steady)
         self.create_timer(s.flush_period, self.writer.flush, clock=steady)
-        self.qos_watch = QosWatch(self)
         self.get_logger().info(
             f'recording to {self.writer.folder} '
             f'({"topics " + " ".join(s.topics) if s.topics else "all topics"}'
