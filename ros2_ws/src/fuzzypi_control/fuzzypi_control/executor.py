@@ -82,14 +82,14 @@ def run_node(
         spin(nodes, executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except ConfigError as exc:
+        rclpy.logging.get_logger(name).fatal(f'cannot start: {exc}')
+        return EXIT_BAD_CONFIG
     except Exception:
         if rclpy.ok():
             raise
         # Ctrl-C shut the context down while a callback was publishing (RCLError: "publisher's
         # context is invalid"): a shutdown like any other, not a failure.
-    except ConfigError as exc:
-        rclpy.logging.get_logger(name).fatal(f'cannot start: {exc}')
-        return EXIT_BAD_CONFIG
     finally:
         for node in reversed(nodes):
             node.destroy_node()

@@ -24,8 +24,8 @@ from collections.abc import Callable
 
 from fuzzypi_common.parameters import RobotParameters
 from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
-from fuzzypi_common.stamps import header_ns, set_stamp
-from fuzzypi_msgs.msg import FuzzyPIAxis, FuzzyPIState
+from fuzzypi_common.stamps import header_ns
+from fuzzypi_msgs.msg import FuzzyPIState
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped, Vector3Stamped
 from rclpy.node import Node
 from std_srvs.srv import SetBool
@@ -38,8 +38,9 @@ from fuzzypi_control.config import (
     read_documents,
     robot_parameters,
 )
-from fuzzypi_control.controllers import ControlOutput, Mode
+from fuzzypi_control.controllers import ControlOutput
 from fuzzypi_control.executor import run_node
+from fuzzypi_control.messages import cmd_vel_message, state_message, target_message
 from fuzzypi_control.node_parameters import (
     EffectiveParameters,
     declare_all,
@@ -49,48 +50,6 @@ from fuzzypi_control.node_parameters import (
 
 SCHEMAS = (RobotParameters, FuzzyPIParameters)
 START_ONLY = start_only(FuzzyPIParameters, always=RobotParameters.__dataclass_fields__)
-
-
-def cmd_vel_message(out: ControlOutput, stamp: int, frame_id: str) -> TwistStamped:
-    msg = TwistStamped()
-    set_stamp(msg.header.stamp, stamp)
-    msg.header.frame_id = frame_id
-    msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z = map(float, out.velocity)
-    return msg
-
-
-def target_message(out: ControlOutput, stamp: int, frame_id: str) -> PointStamped:
-    msg = PointStamped()
-    set_stamp(msg.header.stamp, stamp)
-    msg.header.frame_id = frame_id
-    msg.point.x, msg.point.y, msg.point.z = out.desired
-    return msg
-
-
-def state_message(out: ControlOutput, stamp: int, frame_id: str, rejected: int) -> FuzzyPIState:
-    msg = FuzzyPIState()
-    set_stamp(msg.header.stamp, stamp)
-    msg.header.frame_id = frame_id
-    msg.mode = FuzzyPIState.MODE_FUZZY_PI if out.mode is Mode.FUZZY_PI else FuzzyPIState.MODE_PI
-    msg.set_names = list(out.set_names)
-    msg.trajectory_time = float(out.trajectory_time)
-    msg.rejected_inputs = rejected
-    msg.status = FuzzyPIState.STATUS_ACTIVE if out.enabled else FuzzyPIState.STATUS_HOLDING
-    axes = []
-    for a in out.axes:
-        m = FuzzyPIAxis()
-        m.name = a.name
-        m.desired, m.measured, m.error = a.desired, a.measured, a.error
-        m.error_integral, m.error_change = a.error_integral, a.error_change
-        m.momentum_change = a.momentum_change
-        m.error_membership = list(a.error_membership)
-        m.momentum_membership = list(a.momentum_membership)
-        m.rule_strength = list(a.rule_strength)
-        m.adaptive, m.kp, m.ki = a.adaptive, a.kp, a.ki
-        m.feedforward, m.command, m.saturated = a.feedforward, a.command, a.saturated
-        axes.append(m)
-    msg.axes = axes
-    return msg
 
 
 class FuzzyPINode(Node):

@@ -26,7 +26,7 @@ from collections.abc import Callable
 
 from fuzzypi_common.parameters import RobotParameters, parse
 from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
-from fuzzypi_common.stamps import header_ns, set_stamp
+from fuzzypi_common.stamps import header_ns
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -37,7 +37,7 @@ from fuzzypi_control.config import IKNodeParameters, ik_step, read_urdf, robot_p
 from fuzzypi_control.errors import ConfigError, RejectedInputError
 from fuzzypi_control.executor import run_node
 from fuzzypi_control.ik import IKConfig, IKSolver, IKStatus
-from fuzzypi_control.kinematics import quaternion_from_matrix
+from fuzzypi_control.messages import command_message, ee_pose_message
 from fuzzypi_control.node_parameters import (
     EffectiveParameters,
     declare_all,
@@ -47,22 +47,6 @@ from fuzzypi_control.node_parameters import (
 
 SCHEMAS = (RobotParameters, IKNodeParameters, IKConfig)
 START_ONLY = start_only(IKNodeParameters, always=RobotParameters.__dataclass_fields__)
-
-
-def ee_pose_message(stamp: int, T, frame_id: str) -> PoseStamped:
-    """``/ee/pose`` of step ``stamp`` from the world end-effector transform (4x4)."""
-    msg = PoseStamped()
-    set_stamp(msg.header.stamp, stamp)
-    msg.header.frame_id = frame_id
-    p = msg.pose.position
-    p.x, p.y, p.z = (float(v) for v in T[:3, 3])
-    o = msg.pose.orientation
-    o.x, o.y, o.z, o.w = (float(v) for v in quaternion_from_matrix(T[:3, :3]))
-    return msg
-
-
-def command_message(qdot) -> Float64MultiArray:
-    return Float64MultiArray(data=[float(v) for v in qdot])
 
 
 class IKNode(Node):

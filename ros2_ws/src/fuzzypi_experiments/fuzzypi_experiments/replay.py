@@ -36,9 +36,13 @@ from fuzzypi_bag.reader import BagReader, RawMessage
 from fuzzypi_common.stamps import header_ns, to_ns
 from fuzzypi_control.config import controller_config, controller_step, fuzzy_pi_parameters, ik_step
 from fuzzypi_control.errors import ConfigError, RejectedInputError
-from fuzzypi_control.fuzzy_pi_node import cmd_vel_message, state_message
 from fuzzypi_control.ik import IKConfig, IKSolver
-from fuzzypi_control.ik_node import command_message, ee_pose_message
+from fuzzypi_control.messages import (
+    cmd_vel_message,
+    command_message,
+    ee_pose_message,
+    state_message,
+)
 from fuzzypi_control.node_parameters import parse_effective_document
 from rclpy.serialization import serialize_message
 

@@ -31,11 +31,10 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from fuzzypi_sim.commands import CommandCounters
-from fuzzypi_sim.config import ARM_JOINTS
 from fuzzypi_sim.driver_core import DriverCore, DriverParams, DriverStatus
 from fuzzypi_sim.errors import SimError
 from fuzzypi_sim.messages import diagnostics_message, state_messages, support_messages
-from fuzzypi_sim.parameters import declare_number
+from fuzzypi_sim.parameters import declare_driver_params
 from fuzzypi_sim.state import Plant, WorldState
 
 COMMAND_TOPIC = '/arm_controller/commands'
@@ -56,7 +55,7 @@ class DriverNode(Node):
             # /clock that only it publishes.
             self.get_logger().warning('use_sim_time is true; a driver runs on wall time, ignoring')
             self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, False)])
-        params = self._declare_driver_params()
+        params = declare_driver_params(self)
         self.plant = make_plant(self)
         self.get_logger().info(str(self.plant))
         self.core = DriverCore(params, self.plant, self, self.get_logger())
@@ -105,21 +104,6 @@ class DriverNode(Node):
     def exit_code(self) -> int | None:
         """None while running; 0 once ``stop_after`` is reached, 3 after a fall (with it)."""
         return self.core.exit_code
-
-    def _declare_driver_params(self) -> DriverParams:
-        d = self.declare_parameter
-        return DriverParams(
-            mode=d('mode', 'lockstep').value,
-            control_period=declare_number(self, 'control_period', 0.004),
-            lockstep_resend_timeout=declare_number(self, 'lockstep_resend_timeout', 2.0),
-            command_timeout=declare_number(self, 'command_timeout', 0.1),
-            stop_after=declare_number(self, 'stop_after', 0.0),
-            world_frame=d('world_frame', 'world').value,
-            base_link=d('base_link', 'torso').value,
-            arm_joints=tuple(d('arm_joints', list(ARM_JOINTS)).value),
-            lockstep_min_subscribers=d('lockstep_min_subscribers', 1).value,
-            torso_state=d('torso_state', 'truth').value,
-        )
 
     # ---- the core's inputs --------------------------------------------------------------------
     def _graph_missing(self) -> list[str]:

@@ -12,6 +12,8 @@ from typing import Any
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
+from fuzzypi_sim.config import ARM_JOINTS
+from fuzzypi_sim.driver_core import DriverParams
 from fuzzypi_sim.errors import SimConfigError
 
 LOOSE = ParameterDescriptor(dynamic_typing=True)
@@ -26,3 +28,20 @@ def declare_number(node: Node, name: str, default: float, kind: type = float) ->
         return kind(value)
     except (TypeError, ValueError) as exc:
         raise SimConfigError(f'{name} must be a number, got {value!r}') from exc
+
+
+def declare_driver_params(node: Node) -> DriverParams:
+    """Declare the driver parameters on ``node`` (config/sim.yaml sets each) and return them."""
+    d = node.declare_parameter
+    return DriverParams(
+        mode=d('mode', 'lockstep').value,
+        control_period=declare_number(node, 'control_period', 0.004),
+        lockstep_resend_timeout=declare_number(node, 'lockstep_resend_timeout', 2.0),
+        command_timeout=declare_number(node, 'command_timeout', 0.1),
+        stop_after=declare_number(node, 'stop_after', 0.0),
+        world_frame=d('world_frame', 'world').value,
+        base_link=d('base_link', 'torso').value,
+        arm_joints=tuple(d('arm_joints', list(ARM_JOINTS)).value),
+        lockstep_min_subscribers=d('lockstep_min_subscribers', 1).value,
+        torso_state=d('torso_state', 'truth').value,
+    )
