@@ -44,3 +44,22 @@ ik_node:
     velocity_limits: [0.0]
     # [rad] kept clear of every position limit (0: the URDF limits themselves).
     position_margin: 0.0
+    # Beyond the paper: cancel the torso's motion at the hand (control_step.TorsoCompensation).
+    # The IK treats the torso as still during a step; with this on it solves for the hand's world
+    # velocity minus v_torso + w_torso x r_hand (the torso origin's velocity, its rotation on the
+    # hand's lever arm), so a sway or a push of the body does not carry the hand with it. false:
+    # the paper's IK (its runs stay bit-identical). Read at start; subscribes torso_twist_topic
+    # (and /torso/angular_momentum with torso_prediction > 0).
+    torso_compensation: false
+    # geometry_msgs/TwistStamped of the torso, world axes: /torso/twist (estimator_node's
+    # estimate; with the sim's torso_state: truth, the sim's truth) or /truth/torso/twist (the
+    # sim's truth whatever torso_state says).
+    torso_twist_topic: /torso/twist
+    # [control periods] the torso's angular velocity is predicted ahead from the change of its
+    # angular momentum over the last period (the command acts after it is computed: the period
+    # itself and any transport delay). 0: the measured angular velocity.
+    torso_prediction: 0.0
+    # [N m s per rad/s], world x, y, z: the upper body's angular momentum about the torso origin
+    # per rad/s of the torso's rotation while the body sways on its feet (its lever of ~1 m over
+    # the ankles dominates the inertia); used only by the prediction.
+    torso_momentum_per_rate: [1.0, 1.0, 1.0]

@@ -25,7 +25,7 @@ import yaml
 from fuzzypi_common.parameters import RobotParameters, param, parse
 from fuzzypi_common.paths import resolve_path
 
-from fuzzypi_control.control_step import ControllerStep, IKStep
+from fuzzypi_control.control_step import ControllerStep, IKStep, TorsoCompensation
 from fuzzypi_control.controllers import AntiWindup, ControllerConfig, EndEffectorController, Mode
 from fuzzypi_control.errors import (
     ConfigError,
@@ -79,6 +79,30 @@ class IKNodeParameters:
     cmd_timeout: float = param(
         0.0, 'wall s without a command before one zero, 0 = off', minimum=0.0
     )
+    # Beyond the paper: control_step.TorsoCompensation (config/ik.yaml gives the reasons).
+    torso_compensation: bool = param(
+        False, "solve for the hand's world velocity minus the torso's motion (false = the paper)",
+        read_only=True,
+    )
+    torso_twist_topic: str = param(
+        '/torso/twist',
+        'TwistStamped of the torso, world axes: /torso/twist or the sim truth /truth/torso/twist',
+        read_only=True,
+    )
+    torso_prediction: float = param(
+        0.0, 'control periods ahead the torso rotation is predicted from its momentum, 0 = none',
+        minimum=0.0, read_only=True,
+    )
+    torso_momentum_per_rate: tuple[float, float, float] = param(
+        (1.0, 1.0, 1.0), 'upper-body angular momentum per rad/s of torso rotation, world x, y, z '
+        '[N m s per rad/s]', above=0.0, read_only=True,
+    )
+
+    @property
+    def compensation(self) -> TorsoCompensation | None:
+        if not self.torso_compensation:
+            return None
+        return TorsoCompensation(self.torso_prediction, self.torso_momentum_per_rate)
 
 
 def fuzzy_pi_parameters(values: Mapping[str, Any]) -> FuzzyPIParameters:
@@ -199,12 +223,14 @@ def ik_step(values: Mapping[str, Any], urdf_text: str | None = None) -> IKStep:
     """ik_node's core from its flat parameters (robot.yaml + ik.yaml); the URDF is read from
     ``urdf_path`` unless its text is given (a recorded run)."""
     robot = robot_parameters(values)
-    parse(IKNodeParameters, values, ConfigError)  # refused here as in the node
+    own = parse(IKNodeParameters, values, ConfigError)  # refused here as in the node
     text = read_urdf(robot) if urdf_text is None else urdf_text
     kinematics = arm_kinematics(robot, text)
     solver = IKSolver(kinematics, IKConfig.from_mapping(values))
     limits = np.array(robot.arm_acceleration_limits) if robot.arm_acceleration_limits else None
-    return IKStep(kinematics, solver, robot.world_frame, robot.control_period, limits)
+    return IKStep(
+        kinematics, solver, robot.world_frame, robot.control_period, limits, own.compensation
+    )
 
 
 def controller_step(

@@ -6,6 +6,10 @@ The paper's block diagram (Fig. 2) as the graph runs it, for control step k::
     end-effector pose k + torso momentum k ──ControllerStep──▶ command k  (eqs. 8-15, world frame)
     command k ──IKStep──▶ joint velocities k                              (eqs. 4-7, torso axes)
 
+Beyond the paper, optionally (``TorsoCompensation``, ik_node's ``torso_compensation``): the IK
+also pairs the torso's twist k (and, to predict it, its angular momentum k) and solves for the
+hand's world velocity minus what the torso's own motion gives the hand.
+
 ``IKStep`` is what ``ik_node`` does with ``/joint_states``, ``/torso/pose`` and
 ``/fuzzy_pi/cmd_vel``; ``ControllerStep`` is what ``fuzzy_pi_node`` does with ``/ee/pose`` and
 ``/torso/angular_momentum``. The nodes only turn messages into the plain values below and back;
@@ -66,6 +70,65 @@ def torso_task_velocity(
     return v
 
 
+@dataclass(frozen=True)
+class TorsoCompensation:
+    """Cancel the torso's motion at the hand (beyond the paper; ik_node's ``torso_*``).
+
+    The hand's world velocity is ``v_o + w x r + R_wt (J q_dot)``: the torso origin's velocity,
+    the torso's rotation acting on the hand's lever arm ``r`` (torso origin to hand, world axes)
+    and what the joints add (eq. 4, torso axes). Solving for ``u - (v_o + w x r)`` in place of
+    the command ``u`` makes the hand move at ``u`` in the world while the torso sways.
+    ``prediction`` > 0 uses the torso's angular velocity that many control periods ahead,
+    predicted from the change of its angular momentum over the last period
+    (:func:`predicted_angular_velocity`), since the command acts after it is computed."""
+
+    prediction: float = 0.0  # [control periods] ahead, 0 = the measured angular velocity
+    momentum_per_rate: tuple[float, float, float] = (1.0, 1.0, 1.0)  # [N m s per rad/s]
+
+    @property
+    def needs_momentum(self) -> bool:
+        return self.prediction > 0
+
+
+def torso_motion_at(
+    lever: np.ndarray, velocity: Sequence[float], angular_velocity: Sequence[float]
+) -> np.ndarray:
+    """The world velocity the torso's twist alone gives a point ``lever`` from its origin:
+    ``v_o + w x r`` (all world axes) [m/s]."""
+    return np.asarray(velocity, float) + np.cross(np.asarray(angular_velocity, float), lever)
+
+
+def predicted_angular_velocity(
+    angular_velocity: Sequence[float],
+    momentum: Sequence[float],
+    last_momentum: Sequence[float] | None,
+    momentum_per_rate: Sequence[float],
+    steps: float,
+) -> np.ndarray:
+    """The torso's angular velocity ``steps`` control periods ahead (world axes) [rad/s]:
+    ``w + steps (L_k - L_k-1) / m`` per axis, ``m`` the upper body's angular momentum per rad/s
+    of the torso's rotation, so the momentum's change over the last period is carried on as the
+    rotation's; ``w`` itself without a previous momentum."""
+    w = np.asarray(angular_velocity, float)
+    if last_momentum is None or steps <= 0:
+        return w
+    change = np.asarray(momentum, float) - np.asarray(last_momentum, float)
+    return w + steps * change / np.asarray(momentum_per_rate, float)
+
+
+def compensated_command(
+    linear: Sequence[float],
+    angular: Sequence[float],
+    lever: np.ndarray,
+    velocity: Sequence[float],
+    angular_velocity: Sequence[float],
+) -> tuple[np.ndarray, np.ndarray]:
+    """(linear, angular) a world-frame command asks of the joints once the torso's motion is
+    taken out: ``u - (v_o + w x r)`` and ``omega - w`` (world axes)."""
+    lin = np.asarray(linear, float) - torso_motion_at(lever, velocity, angular_velocity)
+    return lin, np.asarray(angular, float) - np.asarray(angular_velocity, float)
+
+
 def arm_positions(names: Sequence[str], positions: Sequence[float], joints: Sequence[str]):
     """The arm's joint positions (``joints`` order) out of a whole-body joint state, checked."""
     if len(names) != len(positions):
@@ -114,10 +177,13 @@ class IKStep:
     world_frame: str
     dt: float  # [s] the control period (robot.yaml): the IK's step
     acceleration_limits: np.ndarray | None = None  # [rad/s^2] per arm joint, None = none
+    compensation: TorsoCompensation | None = None  # None: the torso is still during a step
     rejected: Counter[str] = field(default_factory=Counter)
     last_command: np.ndarray | None = None  # the last joint velocities emitted [rad/s]
     _poses: OrderedDict[int, np.ndarray] = field(default_factory=OrderedDict)
     _states: OrderedDict[int, np.ndarray] = field(default_factory=OrderedDict)
+    _twists: OrderedDict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=OrderedDict)
+    _momenta: OrderedDict[int, np.ndarray] = field(default_factory=OrderedDict)
     _awaiting_pose: set[int] = field(default_factory=set)  # states whose /ee/pose is not out yet
     _last_state_stamp: int = -1
     _last_cmd_stamp: int = -1
@@ -157,6 +223,34 @@ class IKStep:
         _remember(self._poses, stamp, T)
         return self._pose_of(stamp)
 
+    def torso_twist(
+        self, stamp: int, frame_id: str, linear: Sequence[float], angular: Sequence[float]
+    ) -> np.ndarray | None:
+        """The torso's twist (origin velocity, angular velocity; world axes), for the
+        compensation; the world end-effector pose once the rest of its step is in too."""
+        return self._torso_input(stamp, frame_id, 'twist', self._twists, (linear, angular))
+
+    def torso_momentum(
+        self, stamp: int, frame_id: str, vector: Sequence[float]
+    ) -> np.ndarray | None:
+        """The upper body's angular momentum (world axes), for the compensation's prediction."""
+        return self._torso_input(stamp, frame_id, 'momentum', self._momenta, (vector,))
+
+    def _torso_input(
+        self, stamp: int, frame_id: str, what: str, store: OrderedDict, vectors: tuple
+    ) -> np.ndarray | None:
+        try:
+            if frame_id not in ('', self.world_frame):
+                raise RejectedInputError(f'torso {what} in frame {frame_id!r}')
+            values = tuple(np.array(v, dtype=float) for v in vectors)
+            if any(v.shape != (3,) or not np.all(np.isfinite(v)) for v in values):
+                raise RejectedInputError(f'non-finite torso {what}')
+        except RejectedInputError as exc:
+            self.rejected[str(exc)] += 1
+            raise
+        _remember(store, stamp, values if len(values) > 1 else values[0])
+        return self._pose_of(stamp)
+
     def command(
         self, stamp: int, frame_id: str, linear: Sequence[float], angular: Sequence[float]
     ) -> Answer:
@@ -177,6 +271,10 @@ class IKStep:
                 T_wt = next(reversed(self._poses.values()))  # realtime: the latest one
             if T_wt is None:
                 raise RejectedInputError('command before any torso pose')
+            if self.compensation is not None:
+                linear, angular = self._compensate(
+                    self.compensation, state_stamp, q, T_wt, linear, angular
+                )
             v = torso_task_velocity(T_wt, linear, angular, self.solver.config.full_pose)
             result = self.solver.solve(q, v, self.dt)
         except (RejectedInputError, IKInputError) as exc:
@@ -186,6 +284,36 @@ class IKStep:
         qdot, limited = self._emit(result.qdot)
         return Answer(qdot, result, None, limited)
 
+    def _compensate(
+        self,
+        compensation: TorsoCompensation,
+        stamp: int,
+        q: np.ndarray,
+        T_wt: np.ndarray,
+        linear: Sequence[float],
+        angular: Sequence[float],
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The command with the torso's motion at the hand taken out (``TorsoCompensation``),
+        from the twist (and momenta) of the state's step, else the latest (realtime)."""
+        twist = _of_step(self._twists, stamp)
+        if twist is None:
+            raise RejectedInputError('command before any torso twist')
+        velocity, angular_velocity = twist
+        if compensation.needs_momentum:
+            momentum = _of_step(self._momenta, stamp)
+            if momentum is None:
+                raise RejectedInputError('command before any torso momentum')
+            earlier = [k for k in self._momenta if k < stamp]
+            angular_velocity = predicted_angular_velocity(
+                angular_velocity,
+                momentum,
+                self._momenta[earlier[-1]] if earlier else None,
+                compensation.momentum_per_rate,
+                compensation.prediction,
+            )
+        lever = T_wt[:3, :3] @ self.kinematics.fk(q)[:3, 3]  # torso origin -> hand, world axes
+        return compensated_command(linear, angular, lever, velocity, angular_velocity)
+
     def _restart(self, stamp: int) -> None:
         """The driver's clock started again: forget the old run's steps (the last command stays,
         so the acceleration limits still hold across the restart)."""
@@ -193,7 +321,7 @@ class IKStep:
             f"joint state at {stamp} ns after {self._last_state_stamp} ns: the driver's clock "
             f'started again; starting over'
         )
-        _forget_after(stamp, self._states, self._poses)
+        _forget_after(stamp, self._states, self._poses, self._twists, self._momenta)
         self._awaiting_pose = {k for k in self._awaiting_pose if k <= stamp}
         self._last_state_stamp = self._last_cmd_stamp = -1
 
@@ -218,6 +346,11 @@ class IKStep:
         q = self._states.get(stamp)
         if T_wt is None or q is None or stamp not in self._awaiting_pose:
             return None  # the other half of the pair is still on its way (or already answered)
+        if self.compensation is not None and (
+            stamp not in self._twists
+            or (self.compensation.needs_momentum and stamp not in self._momenta)
+        ):
+            return None  # the step's command will need its torso motion: wait for it
         self._awaiting_pose.discard(stamp)
         if len(self._awaiting_pose) > KEEP_STAMPS:  # states whose pose never came
             self._awaiting_pose = {s for s in self._awaiting_pose if s in self._states}
@@ -323,8 +456,17 @@ class ControlStep:
         torso_position: Sequence[float],
         torso_orientation: Sequence[float],
         momentum: Sequence[float],
+        torso_twist: tuple[Sequence[float], Sequence[float]] | None = None,
     ) -> StepResult:
+        """``torso_twist``: (origin velocity, angular velocity), world axes: what ik_node reads on
+        its ``torso_twist_topic``, needed (only) with the IK's torso compensation."""
         self.ik.joint_state(stamp, joint_names, positions)
+        if self.ik.compensation is not None:
+            if torso_twist is None:
+                raise RejectedInputError(f'step {stamp} ns: the torso compensation needs a twist')
+            self.ik.torso_twist(stamp, self.ik.world_frame, *torso_twist)
+            if self.ik.compensation.needs_momentum:
+                self.ik.torso_momentum(stamp, self.ik.world_frame, momentum)
         T = self.ik.torso_pose(stamp, self.ik.world_frame, torso_position, torso_orientation)
         if T is None:
             raise RejectedInputError(f'step {stamp} ns: no end-effector pose (state not paired)')
@@ -335,6 +477,14 @@ class ControlStep:
         velocity = [float(v) for v in out.velocity]
         answer = self.ik.command(stamp, self.ik.world_frame, velocity, (0.0, 0.0, 0.0))
         return StepResult(T, out, answer)
+
+
+def _of_step(store: OrderedDict, stamp: int) -> Any:
+    """The entry of step ``stamp``, else the latest (realtime: whatever arrived last)."""
+    value = store.get(stamp)
+    if value is None and store:
+        value = next(reversed(store.values()))
+    return value
 
 
 def _forget_after(stamp: int, *stores: dict) -> None:

@@ -4,9 +4,10 @@ A thin adapter around ``estimator.EstimatorStep`` (the estimate: ``estimator.Tor
 Subscribes ``/joint_states`` (sensor_msgs/JointState, every joint of the URDF with position and
 velocity) and ``/imu/torso`` (sensor_msgs/Imu in ``imu_link``: orientation in world, angular
 velocity in its axes), pairs them by identical stamp and publishes, for each pair and with its
-stamp, ``/torso/pose`` (geometry_msgs/PoseStamped, world) and ``/torso/angular_momentum``
-(geometry_msgs/Vector3Stamped, world axes, about the torso origin): what ik_node and
-fuzzy_pi_node consume. What it runs with is latched on ``~/effective_parameters``.
+stamp, ``/torso/pose`` (geometry_msgs/PoseStamped, world), ``/torso/twist``
+(geometry_msgs/TwistStamped: the torso origin's velocity and the torso's angular velocity, world
+axes) and ``/torso/angular_momentum`` (geometry_msgs/Vector3Stamped, world axes, about the torso
+origin): what ik_node and fuzzy_pi_node consume. What it runs with is latched on ``~/effective_parameters``.
 
 A step re-sent with the same stamp is recomputed (the same numbers), so a lockstep driver's
 resend still gets one answer per state. A refused input (an older stamp, missing joints or
@@ -24,7 +25,7 @@ from __future__ import annotations
 from fuzzypi_common.parameters import RobotParameters, names
 from fuzzypi_common.qos import CONTRACT_QOS
 from fuzzypi_common.stamps import header_ns, set_stamp
-from geometry_msgs.msg import PoseStamped, Vector3Stamped
+from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
@@ -58,6 +59,16 @@ def momentum_message(stamp: int, estimate: Estimate, frame_id: str) -> Vector3St
     return msg
 
 
+def twist_message(stamp: int, estimate: Estimate, frame_id: str) -> TwistStamped:
+    msg = TwistStamped()
+    set_stamp(msg.header.stamp, stamp)
+    msg.header.frame_id = frame_id  # world axes; the point is the torso origin
+    v, w = msg.twist.linear, msg.twist.angular
+    v.x, v.y, v.z = (float(x) for x in estimate.velocity)
+    w.x, w.y, w.z = (float(x) for x in estimate.angular_velocity)
+    return msg
+
+
 class EstimatorNode(Node):
     def __init__(self) -> None:
         super().__init__('estimator_node')
@@ -70,6 +81,7 @@ class EstimatorNode(Node):
         self._pub_momentum = self.create_publisher(
             Vector3Stamped, '/torso/angular_momentum', CONTRACT_QOS
         )
+        self._pub_twist = self.create_publisher(TwistStamped, '/torso/twist', CONTRACT_QOS)
         EffectiveParameters(self).publish(self.values, {'urdf_path': urdf})
         # The inputs are subscribed once every output has its subscribers: a lockstep driver
         # waits for the estimator on /imu/torso, so it starts only when the estimate of its
@@ -137,6 +149,7 @@ class EstimatorNode(Node):
                 )
         if estimate is not None:
             self._pub_pose.publish(pose_message(stamp, estimate, self.frame_id))
+            self._pub_twist.publish(twist_message(stamp, estimate, self.frame_id))
             self._pub_momentum.publish(momentum_message(stamp, estimate, self.frame_id))
 
 

@@ -7,7 +7,10 @@ name), ``/torso/pose`` (geometry_msgs/PoseStamped, world) and ``cmd_topic``
 only with ``full_pose``). Publishes ``/ee/pose`` (PoseStamped, world) for each joint state once the
 torso pose of the same stamp is in, ``/arm_controller/commands`` (std_msgs/Float64MultiArray,
 rad/s, ``arm_joints`` order) for each command, with its ``ik.IKStatus`` on ``~/status``
-(std_msgs/Int8), and what it runs with on ``~/effective_parameters`` (latched).
+(std_msgs/Int8), and what it runs with on ``~/effective_parameters`` (latched). With
+``torso_compensation`` (beyond the paper) it also subscribes ``torso_twist_topic``
+(geometry_msgs/TwistStamped, world axes) and, with ``torso_prediction`` > 0,
+``/torso/angular_momentum``, and publishes a step's ``/ee/pose`` once those of its stamp are in.
 
 Every input is answered; a refused one (out of order, unknown or missing joints, size mismatch,
 NaN, foreign frame) is counted, logged (throttled) and answered with a zero command, so a lockstep
@@ -27,7 +30,7 @@ from collections.abc import Callable
 from fuzzypi_common.parameters import RobotParameters, parse
 from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
 from fuzzypi_common.stamps import header_ns
-from geometry_msgs.msg import PoseStamped, TwistStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -85,6 +88,15 @@ class IKNode(Node):
         contract_subscription(self, PoseStamped, '/torso/pose', self._on_torso_pose)
         if not in_process_commands:
             contract_subscription(self, TwistStamped, own.cmd_topic, self.on_command)
+        compensation = self.core.compensation
+        if compensation is not None:
+            contract_subscription(
+                self, TwistStamped, own.torso_twist_topic, self._on_torso_twist
+            )
+            if compensation.needs_momentum:
+                contract_subscription(
+                    self, Vector3Stamped, '/torso/angular_momentum', self._on_torso_momentum
+                )
         # Wall clock on purpose: the timeout is about arrivals, and sim time stops with them.
         # Checked every control period: past the timeout the arm is ramped to rest, one command
         # per period within the acceleration limits, then the node is quiet.
@@ -96,7 +108,8 @@ class IKNode(Node):
             f'IK on {robot.base_link} -> {robot.ee_link} ({len(robot.arm_joints)} joints), '
             f'{self.core.solver.config.summary()}, commands from '
             f'{"this process" if in_process_commands else own.cmd_topic}, '
-            f'cmd_timeout {self.cmd_timeout} s'
+            f'cmd_timeout {self.cmd_timeout} s, torso compensation '
+            f'{"from " + own.torso_twist_topic if compensation else "off"}'
         )
 
     def _on_set_parameters(self, params):
@@ -126,6 +139,24 @@ class IKNode(Node):
             T = self.core.torso_pose(
                 header_ns(msg), msg.header.frame_id, (p.x, p.y, p.z), (o.x, o.y, o.z, o.w)
             )
+        except RejectedInputError as exc:
+            self._reject(str(exc))
+            return
+        self._publish_ee_pose(header_ns(msg), T)
+
+    def _on_torso_twist(self, msg: TwistStamped) -> None:
+        v, w = msg.twist.linear, msg.twist.angular
+        self._torso_input(
+            self.core.torso_twist, msg, (v.x, v.y, v.z), (w.x, w.y, w.z)
+        )
+
+    def _on_torso_momentum(self, msg: Vector3Stamped) -> None:
+        h = msg.vector
+        self._torso_input(self.core.torso_momentum, msg, (h.x, h.y, h.z))
+
+    def _torso_input(self, arrive, msg, *vectors) -> None:
+        try:
+            T = arrive(header_ns(msg), msg.header.frame_id, *vectors)
         except RejectedInputError as exc:
             self._reject(str(exc))
             return

@@ -112,6 +112,9 @@ def simulate(
         while True:
             stamp_ns = step * period_ns
             h = state.angular_momentum.tolist()
+            twist = None  # the sim's truth, as /torso/twist and /truth/torso/twist carry it here
+            if control.ik.compensation is not None:
+                twist = tuple(v.tolist() for v in state.torso_twist)
             result = control.step(  # the floats the messages carry (tolist: the same values)
                 stamp_ns,
                 state.joint_names,
@@ -119,6 +122,7 @@ def simulate(
                 state.torso_position.tolist(),
                 state.torso_orientation.tolist(),
                 h,
+                twist,
             )
             steps.append((stamp_ns, state, h, result.output, result.answer.qdot))
             if stamp_ns >= stop_ns or state.fallen:

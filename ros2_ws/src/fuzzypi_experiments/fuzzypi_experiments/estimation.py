@@ -209,11 +209,17 @@ def simulate_estimated(
             pose = (e.position, e.orientation, e.angular_momentum)
             if not in_loop:
                 pose = (state.torso_position, state.torso_orientation, state.angular_momentum)
+            twist = None  # ik_node's torso_twist_topic: the estimate's, or the sim's truth
+            if control.ik.compensation is not None:
+                estimated = in_loop and ik['torso_twist_topic'] == '/torso/twist'
+                twist = (e.velocity, e.angular_velocity) if estimated else state.torso_twist
+                twist = tuple([float(v) for v in x] for x in twist)
             result = control.step(
                 stamp,
                 state.joint_names,
                 [float(v) for v in state.positions],
                 *([float(v) for v in x] for x in pose),
+                twist,
             )
             out = result.output
             rows['t'].append(out.trajectory_time)

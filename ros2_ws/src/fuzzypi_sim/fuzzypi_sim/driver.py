@@ -4,10 +4,11 @@
 lockstep and realtime stepping, command checks, counters and status, no rclpy): it declares the
 driver parameters, builds the plant with ``make_plant(node)`` (which declares the plant's own),
 and wires ``/arm_controller/commands``, the state topics, ``/diagnostics`` and ``~/reset`` to the
-core. QoS: :data:`fuzzypi_common.qos.CONTRACT_QOS` on every contract topic. The torso's pose and
+core. QoS: :data:`fuzzypi_common.qos.CONTRACT_QOS` on every contract topic. The torso's pose, twist and
 momentum go to ``/truth/torso/*`` always and, with ``torso_state: truth`` (the default), to
-``/torso/pose`` and ``/torso/angular_momentum`` too; with ``torso_state: estimator`` the driver
-publishes only what a real humanoid driver does and leaves those two to ``estimator_node``.
+``/torso/pose``, ``/torso/twist`` and ``/torso/angular_momentum`` too; with ``torso_state:
+estimator`` the driver publishes only what a real humanoid driver does and leaves those three to
+``estimator_node``.
 
 :func:`run` starts one driver node; a bad configuration (a parameter, the URDF) is logged with its
 cause and ends the process with :data:`EXIT_BAD_CONFIG` (2), without a traceback.
@@ -20,7 +21,13 @@ from collections.abc import Callable
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
-from geometry_msgs.msg import PointStamped, PolygonStamped, PoseStamped, Vector3Stamped
+from geometry_msgs.msg import (
+    PointStamped,
+    PolygonStamped,
+    PoseStamped,
+    TwistStamped,
+    Vector3Stamped,
+)
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -41,6 +48,7 @@ COMMAND_TOPIC = '/arm_controller/commands'
 MOMENTUM = '/torso/angular_momentum'
 TRUTH_POSE = '/truth/torso/pose'  # the simulator's ground truth, whatever torso_state says
 TRUTH_MOMENTUM = '/truth/torso/angular_momentum'
+TRUTH_TWIST = '/truth/torso/twist'
 EXIT_BAD_CONFIG = 2  # exit code of a driver that cannot start on its configuration
 START_ERRORS = (SimError, ParameterException, ValueError, TypeError)
 
@@ -66,10 +74,12 @@ class DriverNode(Node):
         # Ground truth, always; on the contract topics too unless estimator_node provides them.
         self._pub_truth_pose = contract_publisher(self, PoseStamped, TRUTH_POSE)
         self._pub_truth_momentum = contract_publisher(self, Vector3Stamped, TRUTH_MOMENTUM)
-        self._pub_momentum = self._pub_pose = None
+        self._pub_truth_twist = contract_publisher(self, TwistStamped, TRUTH_TWIST)
+        self._pub_momentum = self._pub_pose = self._pub_twist = None
         if params.torso_state == 'truth':
             self._pub_momentum = contract_publisher(self, Vector3Stamped, MOMENTUM)
             self._pub_pose = contract_publisher(self, PoseStamped, '/torso/pose')
+            self._pub_twist = contract_publisher(self, TwistStamped, '/torso/twist')
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         # The balance read-out (centre of pressure, support polygon) of a plant that has one.
         self._pub_cop = contract_publisher(self, PointStamped, '/support/cop')
@@ -163,12 +173,15 @@ class DriverNode(Node):
         self._pub_clock.publish(m.clock)
         if self._pub_pose is not None:
             self._pub_pose.publish(m.pose)
+        if self._pub_twist is not None:
+            self._pub_twist.publish(m.twist)
         if self._pub_momentum is not None:
             self._pub_momentum.publish(m.momentum)
         self._pub_imu.publish(m.imu)
         self._pub_joints.publish(m.joints)
         self._pub_truth_pose.publish(m.pose)
         self._pub_truth_momentum.publish(m.momentum)
+        self._pub_truth_twist.publish(m.twist)
         support = support_messages(state, stamp_ns, p.world_frame)
         if support is not None:
             self._pub_cop.publish(support[0])

@@ -1,8 +1,9 @@
 """The driver contract's messages, built from a :class:`~fuzzypi_sim.state.WorldState`.
 
 One function per published thing: :func:`state_messages` (``/clock``, ``/torso/pose``,
-``/imu/torso``, ``/torso/angular_momentum``, ``/joint_states`` of one step, all stamped with the
-step's integer-ns stamp; the pose and the momentum also go to ``/truth/torso/*``),
+``/torso/twist``, ``/imu/torso``, ``/torso/angular_momentum``, ``/joint_states`` of one step, all
+stamped with the step's integer-ns stamp; the pose, twist and momentum also go to
+``/truth/torso/*``),
 :func:`support_messages` (``/support/cop``, ``/support/polygon``: the balance read-out of a plant
 that has one) and :func:`diagnostics_message` (``/diagnostics``). Frames and units are those of
 the top-level README's driver contract.
@@ -15,7 +16,14 @@ from typing import NamedTuple
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from fuzzypi_common.stamps import set_stamp
-from geometry_msgs.msg import Point32, PointStamped, PolygonStamped, PoseStamped, Vector3Stamped
+from geometry_msgs.msg import (
+    Point32,
+    PointStamped,
+    PolygonStamped,
+    PoseStamped,
+    TwistStamped,
+    Vector3Stamped,
+)
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
@@ -31,6 +39,7 @@ class StateMessages(NamedTuple):
     imu: Imu
     momentum: Vector3Stamped
     joints: JointState
+    twist: TwistStamped
 
 
 def state_messages(
@@ -61,13 +70,21 @@ def state_messages(
     v = momentum.vector
     v.x, v.y, v.z = (float(x) for x in s.angular_momentum)
 
+    twist = TwistStamped()
+    # The torso frame's origin velocity and angular velocity, both in world axes.
+    twist.header.stamp, twist.header.frame_id = t, world_frame
+    linear, angular = s.torso_twist
+    tl, ta = twist.twist.linear, twist.twist.angular
+    tl.x, tl.y, tl.z = (float(x) for x in linear)
+    ta.x, ta.y, ta.z = (float(x) for x in angular)
+
     joints = JointState()
     joints.header.stamp = t
     joints.name = list(s.joint_names)
     joints.position = s.positions.tolist()
     joints.velocity = s.velocities.tolist()
     joints.effort = s.efforts.tolist()
-    return StateMessages(Clock(clock=t), pose, imu, momentum, joints)
+    return StateMessages(Clock(clock=t), pose, imu, momentum, joints, twist)
 
 
 def support_messages(

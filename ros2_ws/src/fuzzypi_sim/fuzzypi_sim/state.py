@@ -42,6 +42,17 @@ class WorldState:
     cop: np.ndarray | None = None  # (3,) [m]
     support_polygon: np.ndarray | None = None  # (K, 2) [m]
     foot_forces: np.ndarray | None = None  # (feet,) [N]
+    # The torso's twist, the truth: its origin's velocity and its angular velocity, world axes
+    # (None: a base that does not move, the kinematic and fixed-base plants).
+    torso_velocity: np.ndarray | None = None  # [m/s]
+    torso_angular_velocity: np.ndarray | None = None  # [rad/s]
+
+    @property
+    def torso_twist(self) -> tuple[np.ndarray, np.ndarray]:
+        """(linear [m/s], angular [rad/s]) of the torso frame, world axes; zero for a still one."""
+        zero = np.zeros(3)
+        v, w = self.torso_velocity, self.torso_angular_velocity
+        return (zero if v is None else v), (zero if w is None else w)
 
     @property
     def torso_pitch(self) -> float:

@@ -512,6 +512,8 @@ class HumanoidWorld(PhysicsClient):
             cop=cop,
             support_polygon=polygon,
             foot_forces=forces,
+            torso_velocity=self._v,
+            torso_angular_velocity=w,
         )
 
     def _balance(self, feet: Sequence[tuple]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
