@@ -59,7 +59,10 @@ ik_node:
     # angular momentum over the last period (the command acts after it is computed: the period
     # itself and any transport delay). 0: the measured angular velocity.
     torso_prediction: 0.0
-    # [N m s per rad/s], world x, y, z: the upper body's angular momentum about the torso origin
-    # per rad/s of the torso's rotation while the body sways on its feet (its lever of ~1 m over
-    # the ankles dominates the inertia); used only by the prediction.
-    torso_momentum_per_rate: [1.0, 1.0, 1.0]
+    # [N m s per rad/s], world x, y, z: the change of the upper body's angular momentum about the
+    # torso origin per rad/s of change of the torso's rotation while the body sways on its feet
+    # (its lever of ~1 m over the ankles dominates its own inertia); used only by the prediction.
+    # Measured here: the least-squares slope of dL over dw per control period, arm held, after
+    # push_reach_5kg's forward shove (y: 8.2, correlation 0.97) and push_lateral_2kg's sideways
+    # one (x: 10.4, correlation 0.82); z ~1.7 in both (correlation 0.7).
+    torso_momentum_per_rate: [10.0, 8.0, 1.7]

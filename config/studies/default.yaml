@@ -1,13 +1,15 @@
 # The default study (`make study`): is the paper's Fuzzy-PI better than a PI tuned as carefully,
 # with and without velocity feed-forward, on scenarios neither saw while it was tuned, and how much
-# of any gain is the torso-momentum input's? Read by fuzzypi_experiments.study (its docstring has
-# the method); results in results/study/default/. Sized to finish within 20 min on a 2-core
-# machine: 6 families x 16 trials x 14 s of training runs, then 8 controllers x 3 test scenarios
-# x 5 seeds: ~2100 s of sim time at ~0.42 s of one core per sim second (measured), ~15 min of CPU.
+# of any gain is the torso-momentum input's? And, beyond the paper, what does cancelling the
+# torso's motion at the hand in the IK give? Read by fuzzypi_experiments.study (its docstring has
+# the method); results in results/study/default/. 8 families x 16 trials x 14 s of training
+# runs, then 10 controllers x 3 test scenarios x 5 seeds: ~2800 s of sim time at ~0.42 s of one
+# core per sim second (measured), ~20 min of CPU.
 name: default
 description: >
-  Six controller families (PI, Fuzzy-PI and the error-only Fuzzy-PI, each without and with
-  velocity feed-forward) tuned with the same budget and sampler seed on two training scenarios,
+  Eight controller families (PI, Fuzzy-PI and the error-only Fuzzy-PI, each without and with
+  velocity feed-forward; beyond the paper PI and Fuzzy-PI with feed-forward and the IK's
+  torso-motion compensation) tuned with the same budget and sampler seed on two training scenarios,
   then judged with the paper's untuned PI and Fuzzy-PI on three held-out scenarios, five noise
   seeds each, on a robot with the sensors, delay, actuators and legs of a real humanoid.
 seed: 20240601
@@ -108,6 +110,17 @@ families:
   fuzzy_pi_error_only_ff:
     parameters: {mode: fuzzy_pi, momentum_input: none, feedforward: true}
     search: *error_schedule
+  # Beyond the paper: the IK cancels the torso's motion at the hand (ik_node
+  # torso_compensation, config/ik.yaml; the torso's twist here is the sim's truth, as with
+  # torso_state: truth), with feed-forward. ik_parameters are ik_node's, not searched.
+  pi_ff_comp:
+    parameters: {mode: pi, feedforward: true}
+    ik_parameters: {torso_compensation: true}
+    search: *gains
+  fuzzy_pi_ff_comp:
+    parameters: {mode: fuzzy_pi, feedforward: true}
+    ik_parameters: {torso_compensation: true}
+    search: *momentum_schedule
 
 # Untuned, for reference: the paper's controllers as config/ has them.
 baselines:
@@ -139,6 +152,15 @@ comparisons:
   - a: pi_ff
     b: pi
     question: What does feed-forward give the tuned PI?
+  - a: pi_ff_comp
+    b: pi_ff
+    question: What does cancelling the torso's motion at the hand give the tuned PI with feed-forward?
+  - a: fuzzy_pi_ff_comp
+    b: fuzzy_pi_ff
+    question: What does it give the tuned Fuzzy-PI with feed-forward?
+  - a: fuzzy_pi_ff_comp
+    b: pi_ff_comp
+    question: With feed-forward and the compensation, does the tuned Fuzzy-PI beat the tuned PI?
 
 # Shown per family on the test set (the first two also span pareto.png).
 report_metrics: [err_z_rms, rms_joint_jerk, err_x_rms, err_y_rms, peak_pitch_deg, rms_arm_torque]

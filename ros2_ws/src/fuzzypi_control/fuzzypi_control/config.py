@@ -94,7 +94,7 @@ class IKNodeParameters:
         minimum=0.0, read_only=True,
     )
     torso_momentum_per_rate: tuple[float, float, float] = param(
-        (1.0, 1.0, 1.0), 'upper-body angular momentum per rad/s of torso rotation, world x, y, z '
+        (10.0, 8.0, 1.7), 'upper-body angular momentum per rad/s of torso rotation, world x, y, z '
         '[N m s per rad/s]', above=0.0, read_only=True,
     )
 

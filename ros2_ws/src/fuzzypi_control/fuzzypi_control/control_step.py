@@ -83,7 +83,7 @@ class TorsoCompensation:
     (:func:`predicted_angular_velocity`), since the command acts after it is computed."""
 
     prediction: float = 0.0  # [control periods] ahead, 0 = the measured angular velocity
-    momentum_per_rate: tuple[float, float, float] = (1.0, 1.0, 1.0)  # [N m s per rad/s]
+    momentum_per_rate: tuple[float, float, float] = (10.0, 8.0, 1.7)  # [N m s per rad/s]
 
     @property
     def needs_momentum(self) -> bool:

@@ -199,10 +199,12 @@ def simulate_scenario(
     controller: str,
     controller_parameters: Mapping[str, Any],
     progress: Callable[[float], None] | None = None,
+    ik_parameters: Mapping[str, Any] | None = None,
 ) -> BatchRun:
-    """One scenario with one controller (fuzzy_pi_node parameters, as experiment.yaml's)."""
+    """One scenario with one controller (fuzzy_pi_node parameters, as experiment.yaml's;
+    ``ik_parameters``: ik_node's beyond config/ik.yaml, e.g. ``torso_compensation``)."""
     sim = node_parameters('sim_node', NODE_FILES['sim_node'], scenario.sim)
-    ik = node_parameters('ik_node', NODE_FILES['ik_node'])
+    ik = node_parameters('ik_node', NODE_FILES['ik_node'], ik_parameters)
     ctl = node_parameters(
         'fuzzy_pi_node', NODE_FILES['fuzzy_pi_node'], {'mode': controller, **controller_parameters}
     )

@@ -53,6 +53,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from fuzzypi_common.parameters import parse
 
 from fuzzypi_experiments.params import load_mapping, node_parameters, resolve_path
 from fuzzypi_experiments.scenario import ArmStart, Scenario, ScenarioError, load_scenario
@@ -114,11 +115,13 @@ class Dimension:
 
 @dataclass(frozen=True)
 class Family:
-    """A controller family: fuzzy_pi_node parameters and the knobs searched (none: a baseline)."""
+    """A controller family: fuzzy_pi_node parameters, the knobs searched (none: a baseline) and
+    ik_node parameters beyond config/ik.yaml (e.g. ``torso_compensation``; not searched)."""
 
     name: str
     parameters: Mapping[str, Any]
     search: tuple[Dimension, ...] = ()
+    ik_parameters: Mapping[str, Any] = field(default_factory=dict)
 
     @property
     def fuzzy(self) -> bool:
@@ -243,17 +246,29 @@ def _dimension(knob: str, spec: Any, where: str) -> Dimension:
 
 
 def _family(name: str, doc: Any, where: str, searched: bool) -> Family:
-    from fuzzypi_control.config import FuzzyPIParameters
+    from fuzzypi_control.config import FuzzyPIParameters, IKNodeParameters
+    from fuzzypi_control.errors import ConfigError
+    from fuzzypi_control.ik import IKConfig
 
     if not isinstance(doc, Mapping):
         raise StudyError(f'{where}: expected a mapping with parameters and search')
-    unknown = set(doc) - {'parameters', 'search', 'description'}
+    unknown = set(doc) - {'parameters', 'search', 'description', 'ik_parameters'}
     if unknown:
         raise StudyError(f'{where}: unknown key(s) {sorted(unknown)}')
     parameters = dict(doc.get('parameters') or {})
     bad = set(parameters) - set(FuzzyPIParameters.__dataclass_fields__)
     if bad:
         raise StudyError(f'{where}.parameters: not fuzzy_pi_node parameters: {sorted(bad)}')
+    ik_parameters = dict(doc.get('ik_parameters') or {})
+    ik_names = {*IKNodeParameters.__dataclass_fields__, *IKConfig.__dataclass_fields__}
+    bad = set(ik_parameters) - ik_names
+    if bad:
+        raise StudyError(f'{where}.ik_parameters: not ik_node parameters: {sorted(bad)}')
+    try:
+        parse(IKNodeParameters, ik_parameters, ConfigError)
+        IKConfig.from_mapping(ik_parameters)
+    except ConfigError as exc:
+        raise StudyError(f'{where}.ik_parameters.{exc}') from exc
     search = doc.get('search') or {}
     if not isinstance(search, Mapping):
         raise StudyError(f'{where}.search: expected a mapping of knobs')
@@ -262,7 +277,7 @@ def _family(name: str, doc: Any, where: str, searched: bool) -> Family:
     if not searched and search:
         raise StudyError(f'{where}.search: a baseline is not tuned')
     dims = tuple(_dimension(str(k), v, f'{where}.search') for k, v in search.items())
-    family = Family(name, parameters, dims)
+    family = Family(name, parameters, dims, ik_parameters)
     fuzzy_only = {'spread', 'universe_s_x', 'universe_s_z', 'universe_s_dot', 's_dot_filter'}
     if not family.fuzzy and fuzzy_only & {d.knob for d in dims}:
         raise StudyError(f'{where}.search: {sorted(fuzzy_only)} only act in fuzzy_pi mode')
@@ -532,6 +547,7 @@ class Job:
     scenario: Scenario
     parameters: Mapping[str, Any] = field(default_factory=dict)
     rules: str | None = None
+    ik_parameters: Mapping[str, Any] = field(default_factory=dict)  # over config/ik.yaml
 
     @property
     def phase(self) -> str:
@@ -550,6 +566,8 @@ class Job:
             'parameters': dict(self.parameters),
             'rules': self.rules,
         }
+        if self.ik_parameters:  # only then: the keys of runs without it stay what they were
+            content['ik'] = dict(self.ik_parameters)
         text = json.dumps(content, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:20]
 
@@ -562,7 +580,7 @@ def run_job(job: Job) -> dict[str, Any]:
 
     scenario = job.scenario
     sim = node_parameters('sim_node', NODE_FILES['sim_node'], scenario.sim)
-    ik = node_parameters('ik_node', NODE_FILES['ik_node'])
+    ik = node_parameters('ik_node', NODE_FILES['ik_node'], job.ik_parameters)
     ctl = node_parameters('fuzzy_pi_node', NODE_FILES['fuzzy_pi_node'], job.parameters)
     documents = read_documents(fuzzy_pi_parameters(ctl))
     if job.rules is not None:
@@ -810,7 +828,9 @@ def run_study(
 
     def jobs_of(family: Family, trial: int | None, values: Mapping, scenarios) -> list[Job]:
         params, rules = controller(family, values)
-        return [Job(family.name, trial, s, params, rules) for s in scenarios]
+        return [
+            Job(family.name, trial, s, params, rules, family.ik_parameters) for s in scenarios
+        ]
 
     def execute(jobs: Sequence[Job], done: Callable[[Job, dict], None]) -> None:
         """Run ``jobs`` (each distinct run once; cached ones not at all), ``done`` per job."""

@@ -264,6 +264,11 @@ def write_parameter_files(result, folder: Path) -> dict[str, str]:
             '# Use: fuzzy_pi_node --ros-args --params-file config/robot.yaml --params-file '
             'config/fuzzy_pi.yaml --params-file <this file>',
         ]
+        if family.ik_parameters:
+            header.append(
+                '# and ik_node --ros-args --params-file config/robot.yaml --params-file '
+                'config/ik.yaml --params-file <this file> (its ik_node section)'
+            )
         if rules is not None:
             rules_file = folder / f'{name}_rules.yaml'
             rules_file.write_text(
@@ -272,6 +277,8 @@ def write_parameter_files(result, folder: Path) -> dict[str, str]:
             )
             params['rules_path'] = os.path.relpath(rules_file.resolve(), root)
         body = {'fuzzy_pi_node': {'ros__parameters': _plain(params)}}
+        if family.ik_parameters:
+            body['ik_node'] = {'ros__parameters': _plain(family.ik_parameters)}
         path = folder / f'{name}.yaml'
         path.write_text(
             '\n'.join(header)
