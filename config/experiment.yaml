@@ -55,6 +55,7 @@ record_topics:
   - /imu/torso
   - /torso/angular_momentum
   - /torso/pose
+  - /torso/twist                         # read by an IK with torso_compensation (replay_check)
   - /ee/pose
   - /ee/target
   - /fuzzy_pi/cmd_vel

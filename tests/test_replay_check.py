@@ -87,3 +87,45 @@ def test_a_copied_bag_replays_the_same(tmp_path):
     copy = tmp_path / 'copy'
     shutil.copytree(REFERENCE, copy)
     assert replay_check(copy).returncode == 0
+
+
+def test_a_run_with_the_torso_compensation_replays_identically(tmp_path):
+    """A short graph run whose IK cancels the torso's motion (ik_node torso_compensation, from a
+    tuned file's ik_node section, as a study exports it) replays from its bag, /torso/twist
+    included; without the compensation its joint commands differ."""
+    import yaml
+
+    tuned = tmp_path / 'comp.yaml'
+    tuned.write_text(
+        yaml.safe_dump(
+            {
+                'fuzzy_pi_node': {'ros__parameters': {'mode': 'pi', 'feedforward': True}},
+                'ik_node': {'ros__parameters': {'torso_compensation': True}},
+            }
+        )
+    )
+    experiment = yaml.safe_load((ROOT / 'tests/data/reference_experiment.yaml').read_text())
+    experiment.update(duration=1.0, metric_start=0.5, controllers={}, tuned={'comp': str(tuned)})
+    experiment['record_topics'].append('/torso/twist')
+    (tmp_path / 'experiment.yaml').write_text(yaml.safe_dump(experiment))
+    run = subprocess.run(
+        [str(ROOT / 'scripts' / 'run_experiment.sh'), '--no-analysis', '--no-estimator']
+        + ['--experiment', str(tmp_path / 'experiment.yaml'), '--bags', str(tmp_path / 'bags')],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    bag = tmp_path / 'bags' / 'mass_comp'
+    with BagReader(bag) as reader:
+        text = next(reader.raw(['/ik_node/effective_parameters'])).data
+        doc = reader.typestore.deserialize_cdr(text, 'std_msgs/msg/String').data
+        assert yaml.safe_load(doc)['parameters']['torso_compensation'] is True
+        assert reader.topics['/torso/twist'].count == 251
+    result = replay_check(bag)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert '/arm_controller/commands: 251 recorded, 251 computed, 0 differ' in result.stdout
+    changed = replay_check(bag, '-p', 'ik_node:torso_compensation:=false')
+    assert changed.returncode == 1, changed.stdout + changed.stderr
+    first = changed.stdout.splitlines()[0]
+    assert '(/arm_controller/commands message #' in first and 'field data[' in first, first

@@ -2,8 +2,9 @@
 
     replay_check BAG [-p NODE:NAME:=VALUE ...] [--quiet]
 
-The bag's recorded inputs - ``/joint_states``, ``/torso/pose`` and ``/torso/angular_momentum``, in
-their recorded order and with their stamps - go through the current ``IKStep`` and
+The bag's recorded inputs - ``/joint_states``, ``/torso/pose`` and ``/torso/angular_momentum``
+(and the torso's twist, ik_node's ``torso_twist_topic``, for a run with its torso compensation),
+in their recorded order and with their stamps - go through the current ``IKStep`` and
 ``ControllerStep`` (``fuzzypi_control.control_step``, the code both nodes run), built from the
 parameters and files each node recorded on ``~/effective_parameters`` (a later one, after a
 parameter change, is applied from its log time on). Each output is turned into its message by the
@@ -163,6 +164,7 @@ class Replay:
     overrides: dict[str, dict[str, str]]
     ik: Any = None
     control: Any = None
+    twist_topic: str = ''  # ik_node's torso_twist_topic
 
     def apply(self, data: bytes, reader: BagReader) -> None:
         text = reader.typestore.deserialize_cdr(data, 'std_msgs/msg/String').data
@@ -172,6 +174,7 @@ class Replay:
         if node == 'ik_node':
             if self.ik is None:
                 self.ik = ik_step(values, documents['urdf_path'])
+                self.twist_topic = str(values.get('torso_twist_topic', ''))
             else:  # a change at run time: the node swaps its solver, keeping its state
                 self.ik.solver = IKSolver(self.ik.kinematics, IKConfig.from_mapping(values))
         elif node == 'fuzzy_pi_node':
@@ -194,18 +197,28 @@ def replay(reader: BagReader, overrides: dict[str, dict[str, str]]) -> Compariso
     types = {t: reader.topics[t].msgtype for t in INPUTS}
     poses = _queue(reader, '/torso/pose')
     momenta = _queue(reader, '/torso/angular_momentum')
+    twists: Iterator[Any] | None = None
     pending: list[RawMessage] = list(reader.raw(list(EFFECTIVE.values())))
     for m in reader.raw(['/joint_states']):
         while pending and pending[0].log_time <= m.log_time:
             state.apply(pending.pop(0).data, reader)
         if state.ik is None or state.control is None:
             raise ReplayError("a joint state was recorded before both nodes' effective parameters")
+        if state.ik.compensation is not None and twists is None:
+            topic = state.twist_topic
+            if topic not in topics:
+                raise ReplayError(
+                    f'{reader.mcap_path}: a run with the torso compensation cannot replay '
+                    f'without {topic}'
+                )
+            twists = _queue(reader, topic)
         _step(
             state,
             comparison,
             decode(m.data, types['/joint_states']),
             next(poses, None),
             next(momenta, None),
+            next(twists, None) if twists is not None else None,
         )
     comparison.finish()
     return comparison
@@ -216,7 +229,9 @@ def _queue(reader: BagReader, topic: str) -> Iterator[Any]:
     return (reader.typestore.deserialize_cdr(m.data, msgtype) for m in reader.raw([topic]))
 
 
-def _step(state: Replay, out: Comparison, joints: Any, pose: Any, momentum: Any) -> None:
+def _step(
+    state: Replay, out: Comparison, joints: Any, pose: Any, momentum: Any, twist: Any
+) -> None:
     """One step as the graph runs it: the IK's pose, the controller, the IK's command."""
     ik, control = state.ik, state.control
     zero = [0.0] * len(ik.kinematics.joint_names)
@@ -226,6 +241,19 @@ def _step(state: Replay, out: Comparison, joints: Any, pose: Any, momentum: Any)
         T = ik.joint_state(stamp, joints.name, joints.position)
     except RejectedInputError:
         out.check('/arm_controller/commands', command_message(zero), None)
+    torso_inputs = []  # what ik_node also subscribes with its torso compensation
+    if twist is not None:
+        v, w = twist.twist.linear, twist.twist.angular
+        torso_inputs.append((ik.torso_twist, twist, ((v.x, v.y, v.z), (w.x, w.y, w.z))))
+    if momentum is not None and ik.compensation is not None and ik.compensation.needs_momentum:
+        h = momentum.vector
+        torso_inputs.append((ik.torso_momentum, momentum, ((h.x, h.y, h.z),)))
+    for arrive, msg, vectors in torso_inputs:
+        try:
+            paired = arrive(header_ns(msg), msg.header.frame_id, *vectors)
+            T = paired if paired is not None else T
+        except RejectedInputError:
+            out.check('/arm_controller/commands', command_message(zero), None)
     if pose is not None:
         p, o = pose.pose.position, pose.pose.orientation
         try:

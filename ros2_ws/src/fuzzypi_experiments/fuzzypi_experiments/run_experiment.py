@@ -8,8 +8,9 @@ reach, then analyse the bags into ``results/`` (``analyze``). The controllers of
 ``estimator`` section run once more on the estimated torso state (sim_node ``torso_state:
 estimator`` and estimator_node in the graph), to ``bags/<condition>_<controller>_estimated/``.
 The file's ``tuned`` controllers (parameter files a study wrote, ``config/tuned/``) run in every
-condition too, ``fuzzy_pi_node --params-file <file>`` after config/fuzzy_pi.yaml, to
-``bags/<condition>_<controller>/``.
+condition too, ``fuzzy_pi_node --params-file <file>`` after config/fuzzy_pi.yaml (and
+``ik_node`` the same file after config/ik.yaml: a family with ``ik_parameters`` has its section
+there), to ``bags/<condition>_<controller>/``.
 
     run_experiment [--only <run>]... [--no-estimator] [--no-tuned] [--no-analysis]
         [--experiment config/experiment.yaml] [--bags bags] [--results results] [--duration S]
@@ -199,6 +200,8 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
             ('controllers', 'fuzzypi_control', 'arm_controllers', both),
         ]
     else:
+        for file in run.case.params_files:  # its ik_node section, if any (torso_compensation)
+            ik += ['--params-file', file]
         nodes = [
             (RECORDER, 'fuzzypi_bag', 'bag_record', recorder),
             ('ik', 'fuzzypi_control', 'ik_node', ik),
