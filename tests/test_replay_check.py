@@ -109,8 +109,11 @@ def test_a_run_with_the_torso_compensation_replays_identically(tmp_path):
     experiment['record_topics'].append('/torso/twist')
     (tmp_path / 'experiment.yaml').write_text(yaml.safe_dump(experiment))
     run = subprocess.run(
-        [str(ROOT / 'scripts' / 'run_experiment.sh'), '--no-analysis', '--no-estimator']
-        + ['--experiment', str(tmp_path / 'experiment.yaml'), '--bags', str(tmp_path / 'bags')],
+        [
+            str(ROOT / 'scripts' / 'run_experiment.sh'),
+            *('--no-analysis', '--no-estimator', '--bags', str(tmp_path / 'bags')),
+            *('--experiment', str(tmp_path / 'experiment.yaml')),
+        ],
         capture_output=True,
         text=True,
         timeout=300,

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from fuzzypi_common.parameters import parse
 from fuzzypi_control.config import IKNodeParameters, ik_step
 from fuzzypi_control.control_step import (
     ControlStep,
@@ -20,7 +21,6 @@ from fuzzypi_control.control_step import (
 )
 from fuzzypi_control.errors import ConfigError
 from fuzzypi_control.kinematics import matrix_from_pose
-from fuzzypi_common.parameters import parse
 from fuzzypi_experiments.params import node_parameters
 from graph import CONFIG
 

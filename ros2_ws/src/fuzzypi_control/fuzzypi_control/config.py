@@ -81,7 +81,8 @@ class IKNodeParameters:
     )
     # Beyond the paper: control_step.TorsoCompensation (config/ik.yaml gives the reasons).
     torso_compensation: bool = param(
-        False, "solve for the hand's world velocity minus the torso's motion (false = the paper)",
+        False,
+        "solve for the hand's world velocity minus the torso's motion (false = the paper)",
         read_only=True,
     )
     torso_twist_topic: str = param(
@@ -90,12 +91,16 @@ class IKNodeParameters:
         read_only=True,
     )
     torso_prediction: float = param(
-        0.0, 'control periods ahead the torso rotation is predicted from its momentum, 0 = none',
-        minimum=0.0, read_only=True,
+        0.0,
+        'control periods ahead the torso rotation is predicted from its momentum, 0 = none',
+        minimum=0.0,
+        read_only=True,
     )
     torso_momentum_per_rate: tuple[float, float, float] = param(
-        (10.0, 8.0, 1.7), 'upper-body angular momentum per rad/s of torso rotation, world x, y, z '
-        '[N m s per rad/s]', above=0.0, read_only=True,
+        (10.0, 8.0, 1.7),
+        'upper-body angular momentum per rad/s of torso rotation, world x, y, z [N m s per rad/s]',
+        above=0.0,
+        read_only=True,
     )
 
     @property

@@ -58,8 +58,11 @@ def end_effector_pose(kinematics: ArmKinematics, q: np.ndarray, T_world_torso: n
     return T_world_torso @ kinematics.fk(q)
 
 
+Vector = Sequence[float] | np.ndarray  # a 3-vector, as a message's floats or computed
+
+
 def torso_task_velocity(
-    T_world_torso: np.ndarray, linear: Sequence[float], angular: Sequence[float], full_pose: bool
+    T_world_torso: np.ndarray, linear: Vector, angular: Vector, full_pose: bool
 ) -> np.ndarray:
     """A world-frame command in the torso's axes, the frame the IK solves in (eq. 5's x-dot):
     linear (3,) for the position task, [linear; angular] (6,) with ``full_pose``."""
@@ -101,7 +104,7 @@ def torso_motion_at(
 def predicted_angular_velocity(
     angular_velocity: Sequence[float],
     momentum: Sequence[float],
-    last_momentum: Sequence[float] | None,
+    last_momentum: Vector | None,
     momentum_per_rate: Sequence[float],
     steps: float,
 ) -> np.ndarray:
@@ -271,11 +274,10 @@ class IKStep:
                 T_wt = next(reversed(self._poses.values()))  # realtime: the latest one
             if T_wt is None:
                 raise RejectedInputError('command before any torso pose')
+            task: tuple[Vector, Vector] = (linear, angular)
             if self.compensation is not None:
-                linear, angular = self._compensate(
-                    self.compensation, state_stamp, q, T_wt, linear, angular
-                )
-            v = torso_task_velocity(T_wt, linear, angular, self.solver.config.full_pose)
+                task = self._compensate(self.compensation, state_stamp, q, T_wt, linear, angular)
+            v = torso_task_velocity(T_wt, *task, self.solver.config.full_pose)
             result = self.solver.solve(q, v, self.dt)
         except (RejectedInputError, IKInputError) as exc:
             self.rejected[str(exc)] += 1

@@ -7,7 +7,8 @@ velocity in its axes), pairs them by identical stamp and publishes, for each pai
 stamp, ``/torso/pose`` (geometry_msgs/PoseStamped, world), ``/torso/twist``
 (geometry_msgs/TwistStamped: the torso origin's velocity and the torso's angular velocity, world
 axes) and ``/torso/angular_momentum`` (geometry_msgs/Vector3Stamped, world axes, about the torso
-origin): what ik_node and fuzzy_pi_node consume. What it runs with is latched on ``~/effective_parameters``.
+origin): what ik_node and fuzzy_pi_node consume. What it runs with is latched on
+``~/effective_parameters``.
 
 A step re-sent with the same stamp is recomputed (the same numbers), so a lockstep driver's
 resend still gets one answer per state. A refused input (an older stamp, missing joints or

@@ -146,9 +146,7 @@ class IKNode(Node):
 
     def _on_torso_twist(self, msg: TwistStamped) -> None:
         v, w = msg.twist.linear, msg.twist.angular
-        self._torso_input(
-            self.core.torso_twist, msg, (v.x, v.y, v.z), (w.x, w.y, w.z)
-        )
+        self._torso_input(self.core.torso_twist, msg, (v.x, v.y, v.z), (w.x, w.y, w.z))
 
     def _on_torso_momentum(self, msg: Vector3Stamped) -> None:
         h = msg.vector

@@ -828,9 +828,7 @@ def run_study(
 
     def jobs_of(family: Family, trial: int | None, values: Mapping, scenarios) -> list[Job]:
         params, rules = controller(family, values)
-        return [
-            Job(family.name, trial, s, params, rules, family.ik_parameters) for s in scenarios
-        ]
+        return [Job(family.name, trial, s, params, rules, family.ik_parameters) for s in scenarios]
 
     def execute(jobs: Sequence[Job], done: Callable[[Job, dict], None]) -> None:
         """Run ``jobs`` (each distinct run once; cached ones not at all), ``done`` per job."""

@@ -4,11 +4,11 @@
 lockstep and realtime stepping, command checks, counters and status, no rclpy): it declares the
 driver parameters, builds the plant with ``make_plant(node)`` (which declares the plant's own),
 and wires ``/arm_controller/commands``, the state topics, ``/diagnostics`` and ``~/reset`` to the
-core. QoS: :data:`fuzzypi_common.qos.CONTRACT_QOS` on every contract topic. The torso's pose, twist and
-momentum go to ``/truth/torso/*`` always and, with ``torso_state: truth`` (the default), to
-``/torso/pose``, ``/torso/twist`` and ``/torso/angular_momentum`` too; with ``torso_state:
-estimator`` the driver publishes only what a real humanoid driver does and leaves those three to
-``estimator_node``.
+core. QoS: :data:`fuzzypi_common.qos.CONTRACT_QOS` on every contract topic. The torso's pose,
+twist and momentum go to ``/truth/torso/*`` always and, with ``torso_state: truth`` (the
+default), to ``/torso/pose``, ``/torso/twist`` and ``/torso/angular_momentum`` too; with
+``torso_state: estimator`` the driver publishes only what a real humanoid driver does and leaves
+those three to ``estimator_node``.
 
 :func:`run` starts one driver node; a bad configuration (a parameter, the URDF) is logged with its
 cause and ends the process with :data:`EXIT_BAD_CONFIG` (2), without a traceback.
