@@ -43,6 +43,17 @@ tuned:
   tuned_pi: config/tuned/pi.yaml
   tuned_fuzzy_pi: config/tuned/fuzzy_pi.yaml
 
+# Beyond the paper: the IK cancels the torso's motion at the hand (ik_node torso_compensation,
+# config/ik.yaml). The PI and the Fuzzy-PI with velocity feed-forward and the compensation, tuned
+# by the default study with the same budget as the others, from their committed files (each with
+# an ik_node section: run_experiment gives the file to ik_node too), both conditions, to
+# bags/<condition>_<name>/; the report's section "Beyond the paper: the torso's motion cancelled
+# at the hand" sets them beside the paper's and the tuned controllers. {} (or run_experiment.sh
+# --no-tuned) runs none.
+compensated:
+  tuned_pi_ff_comp: config/tuned/pi_ff_comp.yaml
+  tuned_fuzzy_pi_ff_comp: config/tuned/fuzzy_pi_ff_comp.yaml
+
 # Table 2 of the paper [m], shown beside ours in results/.
 paper_table2:
   no_mass: {pi: {x: 0.04701, y: 0.01897, z: 0.12726}, fuzzy_pi: {x: 0.03549, y: 0.01567, z: 0.11043}}

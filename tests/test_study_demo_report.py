@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 import yaml
-from fuzzypi_experiments.experiment import experiment_cases, tuned_cases
-from fuzzypi_experiments.report import TEMPLATE, _tuned_values, render
+from fuzzypi_experiments.experiment import COMPENSATED, experiment_cases, tuned_cases
+from fuzzypi_experiments.report import TEMPLATE, _compensated_values, _tuned_values, render
 from graph import ROOT
 
 
@@ -50,7 +50,8 @@ def test_a_partial_win_names_the_axes():
 
 
 def test_the_section_renders_and_says_so_when_there_are_no_tuned_runs():
-    section = TEMPLATE[TEMPLATE.index('## The fair baseline') : TEMPLATE.index('## Runs')]
+    end = TEMPLATE.index("## Beyond the paper: the torso's motion cancelled")
+    section = TEMPLATE[TEMPLATE.index('## The fair baseline') : end]
     ours = {'mass': _ours(0.04, 0.03)}
     text = render(section, {**_tuned_values(ours, _tuned(0.02, 0.01), ['mass']), 'metric_start': 6})
     assert '| mass, Z | 0.04000 | 0.03000 | 0.02000 | 0.01000 |' in text
@@ -73,5 +74,36 @@ def test_the_tuned_runs_of_the_experiment_file_use_committed_parameter_files():
         params = yaml.safe_load((ROOT / file).read_text())['fuzzy_pi_node']['ros__parameters']
         rules = params.get('rules_path')
         assert rules is None or (ROOT / rules).is_file(), rules
+    paper = [c.name for c in experiment_cases()[0]]
+    assert not {c.name for c in cases} & set(paper)
+
+
+def test_the_compensated_runs_have_their_own_section_marked_beyond_the_paper():
+    start = TEMPLATE.index("## Beyond the paper: the torso's motion cancelled")
+    section = TEMPLATE[start : TEMPLATE.index('## Runs')]
+    ours = {'mass': _ours(0.04, 0.03)}
+    comp = {
+        'ours': {'mass': {'tuned_pi_ff_comp': dict.fromkeys('xyz', 0.005)}},
+        'files': {'tuned_pi_ff_comp': 'config/tuned/pi_ff_comp.yaml'},
+    }
+    values = _compensated_values(ours, _tuned(0.02, 0.01), comp, ['mass'])
+    text = render(section, {**values, 'metric_start': 6, 'comp_lean': '0.47'})
+    assert '| PI (paper) | Fuzzy-PI (paper) | tuned_pi | tuned_fuzzy_pi | tuned_pi_ff_comp ' \
+        '(beyond the paper) |' in text
+    assert '| mass, Z | 0.04000 | 0.03000 | 0.02000 | 0.01000 | 0.00500 |' in text
+    assert '`config/tuned/pi_ff_comp.yaml`' in text
+    empty = render(section, {**_compensated_values(ours, {}, {}, ['mass']), 'metric_start': 6})
+    assert 'No run with the torso compensation was recorded' in empty
+
+
+def test_the_compensated_runs_of_the_experiment_file_turn_the_compensation_on():
+    experiment = yaml.safe_load((ROOT / 'config' / 'experiment.yaml').read_text())
+    cases = tuned_cases(experiment, COMPENSATED)
+    assert {c.controller for c in cases} == {'tuned_pi_ff_comp', 'tuned_fuzzy_pi_ff_comp'}
+    for case in cases:
+        (file,) = case.params_files
+        doc = yaml.safe_load((ROOT / file).read_text())
+        assert doc['ik_node']['ros__parameters'] == {'torso_compensation': True}
+        assert doc['fuzzy_pi_node']['ros__parameters']['feedforward'] is True
     paper = [c.name for c in experiment_cases()[0]]
     assert not {c.name for c in cases} & set(paper)

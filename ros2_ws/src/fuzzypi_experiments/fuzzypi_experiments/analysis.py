@@ -16,7 +16,13 @@ import sys
 from pathlib import Path
 
 from fuzzypi_experiments.estimation import load_comparison
-from fuzzypi_experiments.experiment import estimated_cases, experiment_cases, tuned_cases
+from fuzzypi_experiments.experiment import (
+    COMPENSATED,
+    TUNED,
+    estimated_cases,
+    experiment_cases,
+    tuned_cases,
+)
 from fuzzypi_experiments.figures import write_figures
 from fuzzypi_experiments.metrics import estimate_table, mean_abs_deviation, table2
 from fuzzypi_experiments.params import resolve_path
@@ -29,7 +35,7 @@ def analyse(bags: Path, out: Path, experiment_file: Path, estimator: bool = True
 
     The runs on the estimated torso state (``<run>_estimated``) are read where their bags are
     there (none with ``estimator`` False) into table2.json's ``estimate``, those of the tuned
-    controllers (``tuned:``) likewise into its ``tuned``."""
+    controllers (``tuned:``, ``compensated:``) likewise into its ``tuned`` and ``compensated``."""
     cases, experiment = experiment_cases(str(experiment_file))
     conditions = list(experiment['conditions'])
     controllers = list(experiment['controllers'])
@@ -44,13 +50,15 @@ def analyse(bags: Path, out: Path, experiment_file: Path, estimator: bool = True
         {name: load_comparison(bags / name).accuracy() for name in estimated},
         metric_start,
     )
-    # The study-tuned controllers (experiment.yaml tuned:), where their bags are there.
-    tuned = [c for c in tuned_cases(experiment) if (bags / c.name).is_dir()]
-    tuned_runs = load_runs(bags, [c.name for c in tuned])
-    table['tuned'] = {'files': dict(experiment.get('tuned') or {}), 'ours': {}}
-    for c in tuned:
-        deviation = mean_abs_deviation(tuned_runs[c.name], metric_start)
-        table['tuned']['ours'].setdefault(c.condition, {})[c.controller] = deviation
+    # The study-tuned controllers (experiment.yaml tuned: and compensated:), where their bags
+    # are there.
+    for section in (TUNED, COMPENSATED):
+        tuned = [c for c in tuned_cases(experiment, section) if (bags / c.name).is_dir()]
+        tuned_runs = load_runs(bags, [c.name for c in tuned])
+        table[section] = {'files': dict(experiment.get(section) or {}), 'ours': {}}
+        for c in tuned:
+            deviation = mean_abs_deviation(tuned_runs[c.name], metric_start)
+            table[section]['ours'].setdefault(c.condition, {})[c.controller] = deviation
     out.mkdir(parents=True, exist_ok=True)
     (out / 'table2.json').write_text(json.dumps(table, indent=2, sort_keys=True) + '\n')
     figures = write_figures(runs, conditions, controllers, out, metric_start)

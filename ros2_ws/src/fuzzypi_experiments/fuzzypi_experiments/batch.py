@@ -162,6 +162,7 @@ def _plant(steps: list[tuple], arm: list[int]) -> PlantSeries:
         torso_orientation=np.array([s.torso_orientation for s in states]),
         cop=np.array([s.cop for s in states]),
         support=tuple(s.support_polygon for s in states),
+        ee_position=np.array([s.ee_position for s in states]),
     )
 
 

@@ -48,12 +48,16 @@ def estimated_cases(cases: list[Case], experiment: dict) -> list[Case]:
     return [replace(c, torso_state='estimator') for c in cases if c.controller in wanted]
 
 
-def tuned_cases(experiment: dict) -> list[Case]:
-    """The runs of config/experiment.yaml's ``tuned`` controllers, in every condition: each a
-    controller name -> the parameter file a study wrote (fuzzy_pi_node takes it with
-    ``--params-file``), named ``<condition>_<controller>``."""
+TUNED, COMPENSATED = 'tuned', 'compensated'  # the sections of study-tuned controllers
+
+
+def tuned_cases(experiment: dict, section: str = TUNED) -> list[Case]:
+    """The runs of config/experiment.yaml's ``tuned`` (or ``compensated``: beyond the paper, with
+    the IK's torso compensation) controllers, in every condition: each a controller name -> the
+    parameter file a study wrote (fuzzy_pi_node and ik_node take it with ``--params-file``),
+    named ``<condition>_<controller>``."""
     return [
         Case(condition, float(mass), name, params_files=(str(file),))
         for condition, mass in experiment['conditions'].items()
-        for name, file in (experiment.get('tuned') or {}).items()
+        for name, file in (experiment.get(section) or {}).items()
     ]

@@ -90,6 +90,17 @@ beats the paper's Fuzzy-PI on {tuned_pi_beats_paper_fuzzy}.
 @if no_tuned: No run of a tuned controller was recorded (no `tuned` in the experiment file, or \
 `run_experiment.sh --no-tuned`).
 
+## Beyond the paper: the torso's motion cancelled at the hand
+
+@if comp_rows: Not in the paper. The IK treats the torso as still during a control step; with ik_node's `torso_compensation` it solves for the hand's world velocity minus what the torso's own motion gives the hand (`v_torso + w_torso x r_hand`, from `/torso/twist`). The study tuned a PI and a Fuzzy-PI with velocity feed-forward and this compensation with the same budget as the others (`pi_ff_comp`, `fuzzy_pi_ff_comp`); their committed files ({comp_files}, each with an `ik_node` section) run here on the paper's reach. Mean abs(desired - measured) from {metric_start:g} s [m], beside the paper's controllers and the fair baseline:
+@if comp_rows:
+@if comp_rows: | condition, axis | PI (paper) | Fuzzy-PI (paper) | {comp_baseline_columns}{comp_columns} (beyond the paper) |
+@if comp_rows: | --- | --- | --- |{comp_rule}
+@each comp_rows: | {condition}, {AXIS} | {pi:.5f} | {fuzzy:.5f} | {cells} |
+@if comp_rows:
+@if comp_rows: - These runs differ from the tuned PI and Fuzzy-PI by the feed-forward as well as by the compensation, and on this reach the torso hardly moves (it leans by {comp_lean} deg at most in the paper's runs above), so there is little for the compensation to cancel: what it does against a push, measured pushed against calm and with against without it, and its share on the study's held-out scenarios (the study's comparisons `pi_ff_comp - pi_ff`, `fuzzy_pi_ff_comp - fuzzy_pi_ff`) are in the README ("Cancelling the torso's motion at the hand").
+@if no_comp: No run with the torso compensation was recorded (no `compensated` in the experiment file, or `run_experiment.sh --no-tuned`).
+
 ## Runs
 
 | run | steps | duration [s] | saturated steps | max abs H_y [N m s] | max abs torso pitch [deg] |
@@ -345,6 +356,9 @@ def report_values(
         (max(a['momentum_rms_percent']) for a in estimate['accuracy'].values()), default=0
     )
     tuned_values = _tuned_values(ours, table.get('tuned') or {}, conditions)
+    comp_values = _compensated_values(
+        ours, table.get('tuned') or {}, table.get('compensated') or {}, conditions
+    )
     first = next(iter(runs.values()))
     window_steps = sum(int((r.t >= metric_start - 1e-9).sum()) for r in runs.values())
     return {
@@ -405,6 +419,8 @@ def report_values(
         f'to {worst_rms:.1f} % of the momentum range (RMS, table below), and the fuzzy rules turn '
         f'that difference into different Kp/Ki, which move the arm differently from then on.',
         **tuned_values,
+        **comp_values,
+        'comp_lean': ' / '.join(f'{lean["lean_deg"]:.2f}' for lean in leans) or '-',
         'accuracy_rows': [
             {
                 **a,
@@ -481,6 +497,41 @@ def _tuned_values(ours: dict, tuned: dict, conditions: list[str]) -> dict:
         tuned_conclusion=conclusion,
     )
     return values
+
+
+def _compensated_values(ours: dict, tuned: dict, comp: dict, conditions: list[str]) -> dict:
+    """The "beyond the paper" section's fields: the compensated runs beside the paper's
+    controllers and the fair baseline's tuned ones."""
+    found = comp.get('ours') or {}
+    baseline = tuned.get('ours') or {}
+    names = list(dict.fromkeys(k for c in conditions for k in found.get(c, {})))
+    base_names = list(dict.fromkeys(k for c in conditions for k in baseline.get(c, {})))
+
+    def cell(by: dict, c: str, k: str, a: str) -> str:
+        return f'{by[c][k][a]:.5f}' if k in by.get(c, {}) else '-'
+
+    rows = [
+        {
+            'condition': c,
+            'AXIS': a.upper(),
+            'pi': ours[c][PI][a],
+            'fuzzy': ours[c][FUZZY_PI][a],
+            'cells': ' | '.join(
+                [cell(baseline, c, k, a) for k in base_names] + [cell(found, c, k, a) for k in names]
+            ),
+        }
+        for c in conditions
+        if c in found
+        for a in AXES
+    ]
+    return {
+        'comp_rows': rows,
+        'no_comp': not rows,
+        'comp_baseline_columns': ''.join(f'{k} | ' for k in base_names),
+        'comp_columns': ' | '.join(names),
+        'comp_rule': ' --- |' * (len(base_names) + len(names)),
+        'comp_files': ', '.join(f'`{f}`' for f in (comp.get('files') or {}).values()),
+    }
 
 
 def write_report(

@@ -63,7 +63,13 @@ from types import FrameType
 import yaml
 from fuzzypi_bag.errors import BagError
 
-from fuzzypi_experiments.experiment import Case, estimated_cases, experiment_cases, tuned_cases
+from fuzzypi_experiments.experiment import (
+    COMPENSATED,
+    Case,
+    estimated_cases,
+    experiment_cases,
+    tuned_cases,
+)
 from fuzzypi_experiments.realtime import realtime_figures
 from fuzzypi_experiments.supervisor import (
     Graph,
@@ -135,7 +141,7 @@ def load_experiment(
         if estimator:
             cases += estimated_cases(cases, doc)
         if tuned:
-            cases += tuned_cases(doc)
+            cases += tuned_cases(doc) + tuned_cases(doc, COMPENSATED)
         duration = str(doc['duration']) if duration is None else duration
         topics = doc.get('record_topics') or []
         recorder = dict(doc.get('recorder') or {})

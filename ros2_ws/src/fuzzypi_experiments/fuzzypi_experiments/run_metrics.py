@@ -103,6 +103,7 @@ class PlantSeries:
     torso_orientation: np.ndarray  # (N, 4) quaternion x, y, z, w
     cop: np.ndarray | None = None  # (N, 3) centre of pressure, world [m]
     support: tuple[np.ndarray, ...] | None = None  # N polygons (K, 2), world x-y [m]
+    ee_position: np.ndarray | None = None  # (N, 3) the hand's true world position [m] (batch)
 
 
 def polygon_margin(point: Sequence[float], polygon: np.ndarray) -> float:
