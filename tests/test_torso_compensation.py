@@ -156,3 +156,20 @@ def test_the_control_step_refuses_to_compensate_without_a_twist():
     names = control.ik.kinematics.joint_names
     with pytest.raises(Exception, match='needs a twist'):
         control.step(0, names, INITIAL, *TORSO, (0.0, 0.0, 0.0))
+
+
+@pytest.mark.slow
+def test_a_push_on_the_torso_moves_the_hand_far_less_with_the_compensation():
+    """push_lateral_2kg cut to 1 s after its shove: the hand's deviation the push causes (pushed
+    against calm, same seed) is a fraction of what it is without the compensation."""
+    from dataclasses import replace
+
+    from fuzzypi_experiments.push_response import CONTROLLERS, measure
+    from fuzzypi_experiments.scenario import ArmStart, load_scenario
+
+    scenario = load_scenario(CONFIG / 'scenarios' / 'push_lateral_2kg.yaml', ArmStart.from_config())
+    scenario = replace(scenario, duration=3.0)
+    off = measure(scenario, CONTROLLERS['pi_ff'], 1.0, {})
+    on = measure(scenario, CONTROLLERS['pi_ff'], 1.0, {'torso_compensation': True})
+    assert off.peak > 0.005  # the shove moves the uncompensated hand by millimetres
+    assert on.peak < 0.1 * off.peak and on.rms < 0.1 * off.rms, (off, on)
