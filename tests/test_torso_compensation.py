@@ -173,3 +173,41 @@ def test_a_push_on_the_torso_moves_the_hand_far_less_with_the_compensation():
     on = measure(scenario, CONTROLLERS['pi_ff'], 1.0, {'torso_compensation': True})
     assert off.peak > 0.005  # the shove moves the uncompensated hand by millimetres
     assert on.peak < 0.1 * off.peak and on.rms < 0.1 * off.rms, (off, on)
+
+
+@pytest.mark.slow
+def test_the_sims_torso_twist_is_the_torso_frames_motion():
+    """WorldState's torso twist (what /truth/torso/twist carries) against central differences of
+    the torso frame's pose over the steps around it, while a shove sways the body."""
+    from fuzzypi_experiments.batch import NODE_FILES
+    from fuzzypi_sim.world import HumanoidWorld, WorldConfig
+
+    sim = node_parameters(
+        'sim_node',
+        NODE_FILES['sim_node'],
+        {
+            'push_force': 80.0,
+            'push_direction': [0.3, 1.0, 0.0],
+            'push_start': 0.0,
+            'push_duration': 0.15,
+        },
+    )
+    with HumanoidWorld(WorldConfig.from_parameters(sim)) as world:
+        states = [world.state()] + [world.step(np.zeros(7)) for _ in range(80)]
+    dt = states[1].time - states[0].time
+    worst_v = worst_w = peak_w = 0.0
+    for before, now, after in zip(states[20:], states[21:], states[22:]):
+        v, w = now.torso_twist
+        dp = (after.torso_position - before.torso_position) / (2 * dt)
+        Ra = matrix_from_pose(after.torso_position, after.torso_orientation)[:3, :3]
+        Rb = matrix_from_pose(before.torso_position, before.torso_orientation)[:3, :3]
+        W = (
+            (Ra - Rb)
+            / (2 * dt)
+            @ matrix_from_pose(now.torso_position, now.torso_orientation)[:3, :3].T
+        )
+        worst_v = max(worst_v, float(np.abs(dp - v).max()))
+        worst_w = max(worst_w, float(np.abs(np.array([W[2, 1], W[0, 2], W[1, 0]]) - w).max()))
+        peak_w = max(peak_w, float(np.abs(w).max()))
+    assert peak_w > 0.02  # the shove turns the torso
+    assert worst_v < 2e-3 and worst_w < 0.05 * peak_w, (worst_v, worst_w, peak_w)
