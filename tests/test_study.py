@@ -151,7 +151,7 @@ def _write(tmp_path: Path, mutate) -> Path:
         (lambda d: d['families']['pi'].update(parameters={'gain': 1}), "['gain']"),
         (lambda d: d['budget'].pop('trials'), 'budget.trials: missing'),
         (lambda d: d['families']['pi']['search'].update(kp_x={'low': 2, 'high': 1}), 'kp_x'),
-        (lambda d: d['comparisons'].append({'a': 'pi', 'c': 'x'}), 'comparisons[7]'),
+        (lambda d: d['comparisons'].append({'a': 'pi', 'c': 'x'}), 'comparisons[10]'),
     ],
 )
 def test_a_bad_study_file_is_refused_naming_the_key(tmp_path, mutate, needle):
