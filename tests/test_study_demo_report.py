@@ -88,8 +88,10 @@ def test_the_compensated_runs_have_their_own_section_marked_beyond_the_paper():
     }
     values = _compensated_values(ours, _tuned(0.02, 0.01), comp, ['mass'])
     text = render(section, {**values, 'metric_start': 6, 'comp_lean': '0.47'})
-    assert '| PI (paper) | Fuzzy-PI (paper) | tuned_pi | tuned_fuzzy_pi | tuned_pi_ff_comp ' \
+    assert (
+        '| PI (paper) | Fuzzy-PI (paper) | tuned_pi | tuned_fuzzy_pi | tuned_pi_ff_comp '
         '(beyond the paper) |' in text
+    )
     assert '| mass, Z | 0.04000 | 0.03000 | 0.02000 | 0.01000 | 0.00500 |' in text
     assert '`config/tuned/pi_ff_comp.yaml`' in text
     empty = render(section, {**_compensated_values(ours, {}, {}, ['mass']), 'metric_start': 6})

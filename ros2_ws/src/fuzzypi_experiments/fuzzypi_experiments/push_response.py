@@ -34,7 +34,10 @@ CONTROLLERS: dict[str, dict[str, Any]] = {
     'pi_ff': {'mode': 'pi', 'feedforward': True},
     'fuzzy_pi_ff': {'mode': 'fuzzy_pi', 'feedforward': True},
 }
-DEFAULT_SCENARIOS = ('config/scenarios/push_reach_5kg.yaml', 'config/scenarios/push_lateral_2kg.yaml')
+DEFAULT_SCENARIOS = (
+    'config/scenarios/push_reach_5kg.yaml',
+    'config/scenarios/push_lateral_2kg.yaml',
+)
 
 
 @dataclass(frozen=True)
@@ -86,9 +89,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         '--controller', action='append', choices=sorted(CONTROLLERS), help='(repeatable)'
     )
     parser.add_argument('--window', type=float, default=2.0, help='[s] from push_start')
-    parser.add_argument('--realism', help="a study file whose realism every scenario gets")
+    parser.add_argument('--realism', help='a study file whose realism every scenario gets')
     parser.add_argument(
-        '--prediction', type=float, default=0.0, help="ik_node torso_prediction when compensating"
+        '--prediction', type=float, default=0.0, help='ik_node torso_prediction when compensating'
     )
     args = parser.parse_args(argv)
     realism: Mapping[str, Any] = {}

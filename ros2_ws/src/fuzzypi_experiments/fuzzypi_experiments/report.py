@@ -92,14 +92,27 @@ beats the paper's Fuzzy-PI on {tuned_pi_beats_paper_fuzzy}.
 
 ## Beyond the paper: the torso's motion cancelled at the hand
 
-@if comp_rows: Not in the paper. The IK treats the torso as still during a control step; with ik_node's `torso_compensation` it solves for the hand's world velocity minus what the torso's own motion gives the hand (`v_torso + w_torso x r_hand`, from `/torso/twist`). The study tuned a PI and a Fuzzy-PI with velocity feed-forward and this compensation with the same budget as the others (`pi_ff_comp`, `fuzzy_pi_ff_comp`); their committed files ({comp_files}, each with an `ik_node` section) run here on the paper's reach. Mean abs(desired - measured) from {metric_start:g} s [m], beside the paper's controllers and the fair baseline:
+@if comp_rows: Not in the paper. The IK treats the torso as still during a control step; with \
+ik_node's `torso_compensation` it solves for the hand's world velocity minus what the torso's \
+own motion gives the hand (`v_torso + w_torso x r_hand`, from `/torso/twist`). The study tuned \
+a PI and a Fuzzy-PI with velocity feed-forward and this compensation with the same budget as the \
+others (`pi_ff_comp`, `fuzzy_pi_ff_comp`); their committed files ({comp_files}, each with an \
+`ik_node` section) run here on the paper's reach. Mean abs(desired - measured) from \
+{metric_start:g} s [m], beside the paper's controllers and the fair baseline:
 @if comp_rows:
-@if comp_rows: | condition, axis | PI (paper) | Fuzzy-PI (paper) | {comp_baseline_columns}{comp_columns} (beyond the paper) |
+@if comp_rows: | condition, axis | PI (paper) | Fuzzy-PI (paper) | \
+{comp_baseline_columns}{comp_columns} |
 @if comp_rows: | --- | --- | --- |{comp_rule}
 @each comp_rows: | {condition}, {AXIS} | {pi:.5f} | {fuzzy:.5f} | {cells} |
 @if comp_rows:
-@if comp_rows: - These runs differ from the tuned PI and Fuzzy-PI by the feed-forward as well as by the compensation, and on this reach the torso hardly moves (it leans by {comp_lean} deg at most in the paper's runs above), so there is little for the compensation to cancel: what it does against a push, measured pushed against calm and with against without it, and its share on the study's held-out scenarios (the study's comparisons `pi_ff_comp - pi_ff`, `fuzzy_pi_ff_comp - fuzzy_pi_ff`) are in the README ("Cancelling the torso's motion at the hand").
-@if no_comp: No run with the torso compensation was recorded (no `compensated` in the experiment file, or `run_experiment.sh --no-tuned`).
+@if comp_rows: - These runs differ from the tuned PI and Fuzzy-PI by the feed-forward as well \
+as by the compensation, and on this reach the torso hardly moves (it leans by {comp_lean} deg at \
+most in the paper's runs above), so there is little for the compensation to cancel: what it does \
+against a push, measured pushed against calm and with against without it, and its share on the \
+study's held-out scenarios (the study's comparisons `pi_ff_comp - pi_ff`, `fuzzy_pi_ff_comp - \
+fuzzy_pi_ff`) are in the README ("Cancelling the torso's motion at the hand").
+@if no_comp: No run with the torso compensation was recorded (no `compensated` in the experiment \
+file, or `run_experiment.sh --no-tuned`).
 
 ## Runs
 
@@ -517,7 +530,8 @@ def _compensated_values(ours: dict, tuned: dict, comp: dict, conditions: list[st
             'pi': ours[c][PI][a],
             'fuzzy': ours[c][FUZZY_PI][a],
             'cells': ' | '.join(
-                [cell(baseline, c, k, a) for k in base_names] + [cell(found, c, k, a) for k in names]
+                [cell(baseline, c, k, a) for k in base_names]
+                + [cell(found, c, k, a) for k in names]
             ),
         }
         for c in conditions
@@ -528,7 +542,7 @@ def _compensated_values(ours: dict, tuned: dict, comp: dict, conditions: list[st
         'comp_rows': rows,
         'no_comp': not rows,
         'comp_baseline_columns': ''.join(f'{k} | ' for k in base_names),
-        'comp_columns': ' | '.join(names),
+        'comp_columns': ' | '.join(f'{k} (beyond the paper)' for k in names),
         'comp_rule': ' --- |' * (len(base_names) + len(names)),
         'comp_files': ', '.join(f'`{f}`' for f in (comp.get('files') or {}).values()),
     }
