@@ -196,7 +196,7 @@ def test_the_sims_torso_twist_is_the_torso_frames_motion():
         states = [world.state()] + [world.step(np.zeros(7)) for _ in range(80)]
     dt = states[1].time - states[0].time
     worst_v = worst_w = peak_w = 0.0
-    for before, now, after in zip(states[20:], states[21:], states[22:]):
+    for before, now, after in zip(states[20:], states[21:], states[22:], strict=False):
         v, w = now.torso_twist
         dp = (after.torso_position - before.torso_position) / (2 * dt)
         Ra = matrix_from_pose(after.torso_position, after.torso_orientation)[:3, :3]
