@@ -90,9 +90,7 @@ class IKNode(Node):
             contract_subscription(self, TwistStamped, own.cmd_topic, self.on_command)
         compensation = self.core.compensation
         if compensation is not None:
-            contract_subscription(
-                self, TwistStamped, own.torso_twist_topic, self._on_torso_twist
-            )
+            contract_subscription(self, TwistStamped, own.torso_twist_topic, self._on_torso_twist)
             if compensation.needs_momentum:
                 contract_subscription(
                     self, Vector3Stamped, '/torso/angular_momentum', self._on_torso_momentum
