@@ -1,25 +1,18 @@
 """``ik_node``: joint states -> end-effector pose, Cartesian velocity -> joint velocity commands.
 
 A thin adapter around ``control_step.IKStep`` (the logic, shared with the batch runner and
-``replay_check``). Subscribes ``/joint_states`` (sensor_msgs/JointState, the arm joints picked by
-name), ``/torso/pose`` (geometry_msgs/PoseStamped, world) and ``cmd_topic``
-(geometry_msgs/TwistStamped, world frame, linear = end-effector point velocity [m/s]; angular used
-only with ``full_pose``). Publishes ``/ee/pose`` (PoseStamped, world) for each joint state once the
-torso pose of the same stamp is in, ``/arm_controller/commands`` (std_msgs/Float64MultiArray,
-rad/s, ``arm_joints`` order) for each command, with its ``ik.IKStatus`` on ``~/status``
-(std_msgs/Int8), and what it runs with on ``~/effective_parameters`` (latched). With
-``torso_compensation`` (beyond the paper) it also subscribes ``torso_twist_topic``
-(geometry_msgs/TwistStamped, world axes) and, with ``torso_prediction`` > 0,
-``/torso/angular_momentum``, and publishes a step's ``/ee/pose`` once those of its stamp are in.
+``replay_check``); its topics are in the README's "The graph". In: ``/joint_states``,
+``/torso/pose``, ``cmd_topic`` (TwistStamped, world, linear = the hand's velocity [m/s]) and, with
+``torso_compensation`` (beyond the paper), ``torso_twist_topic`` and, with ``torso_prediction``,
+``/torso/angular_momentum``. Out: ``/ee/pose`` once a step's inputs are all in,
+``/arm_controller/commands`` (rad/s, ``arm_joints`` order) with its ``ik.IKStatus`` on
+``~/status``, and ``~/effective_parameters`` (latched).
 
-Every input is answered; a refused one (out of order, unknown or missing joints, size mismatch,
-NaN, foreign frame) is counted, logged (throttled) and answered with a zero command, so a lockstep
-simulator never waits forever. Every command it emits keeps within the robot's joint acceleration
-limits (``arm_acceleration_limits``), so an answer to a refused input steps towards rest, never to
-it at once. With ``cmd_timeout`` > 0 a command stream that stops (wall time since the last
-arrival) is followed by one command per control period ramping the arm to rest, then quiet.
-Parameters: config/robot.yaml (the robot) and config/ik.yaml (this node); schemas in
-``fuzzypi_control.config``; IK parameters and ``cmd_timeout`` may change at run time.
+Every input is answered; a refused one is counted, logged (throttled) and answered with a step
+towards rest within the joint acceleration limits, so a lockstep simulator never waits forever.
+With ``cmd_timeout`` > 0, commands that stop (wall time) are followed by one command per control
+period ramping the arm to rest, then quiet. Parameters: config/robot.yaml and config/ik.yaml
+(schemas in ``fuzzypi_control.config``); IK parameters and ``cmd_timeout`` may change at run time.
 """
 
 from __future__ import annotations
@@ -124,35 +117,28 @@ class IKNode(Node):
         return result
 
     def _on_joint_state(self, msg: JointState) -> None:
-        try:
-            T = self.core.joint_state(header_ns(msg), msg.name, msg.position)
-        except RejectedInputError as exc:
-            self._reject(str(exc))
-            return
-        self._publish_ee_pose(header_ns(msg), T)
+        self._state_input(self.core.joint_state, msg, msg.name, msg.position)
 
     def _on_torso_pose(self, msg: PoseStamped) -> None:
         p, o = msg.pose.position, msg.pose.orientation
-        try:
-            T = self.core.torso_pose(
-                header_ns(msg), msg.header.frame_id, (p.x, p.y, p.z), (o.x, o.y, o.z, o.w)
-            )
-        except RejectedInputError as exc:
-            self._reject(str(exc))
-            return
-        self._publish_ee_pose(header_ns(msg), T)
+        pose = ((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
+        self._state_input(self.core.torso_pose, msg, msg.header.frame_id, *pose)
 
     def _on_torso_twist(self, msg: TwistStamped) -> None:
         v, w = msg.twist.linear, msg.twist.angular
-        self._torso_input(self.core.torso_twist, msg, (v.x, v.y, v.z), (w.x, w.y, w.z))
+        self._state_input(
+            self.core.torso_twist, msg, msg.header.frame_id, (v.x, v.y, v.z), (w.x, w.y, w.z)
+        )
 
     def _on_torso_momentum(self, msg: Vector3Stamped) -> None:
         h = msg.vector
-        self._torso_input(self.core.torso_momentum, msg, (h.x, h.y, h.z))
+        self._state_input(self.core.torso_momentum, msg, msg.header.frame_id, (h.x, h.y, h.z))
 
-    def _torso_input(self, arrive, msg, *vectors) -> None:
+    def _state_input(self, arrive, msg, *values) -> None:
+        """One input of a step to the core (``arrive(stamp, *values)``); a step's ``/ee/pose``
+        once its inputs are all in, or the refusal answered."""
         try:
-            T = arrive(header_ns(msg), msg.header.frame_id, *vectors)
+            T = arrive(header_ns(msg), *values)
         except RejectedInputError as exc:
             self._reject(str(exc))
             return

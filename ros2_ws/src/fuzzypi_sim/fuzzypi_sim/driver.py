@@ -4,11 +4,8 @@
 lockstep and realtime stepping, command checks, counters and status, no rclpy): it declares the
 driver parameters, builds the plant with ``make_plant(node)`` (which declares the plant's own),
 and wires ``/arm_controller/commands``, the state topics, ``/diagnostics`` and ``~/reset`` to the
-core. QoS: :data:`fuzzypi_common.qos.CONTRACT_QOS` on every contract topic. The torso's pose,
-twist and momentum go to ``/truth/torso/*`` always and, with ``torso_state: truth`` (the
-default), to ``/torso/pose``, ``/torso/twist`` and ``/torso/angular_momentum`` too; with
-``torso_state: estimator`` the driver publishes only what a real humanoid driver does and leaves
-those three to ``estimator_node``.
+core; the state topics are :class:`fuzzypi_sim.messages.StateTopics` (with ``torso_state:
+estimator`` the driver publishes only what a real humanoid driver does).
 
 :func:`run` starts one driver node; a bad configuration (a parameter, the URDF) is logged with its
 cause and ends the process with :data:`EXIT_BAD_CONFIG` (2), without a traceback.
@@ -20,35 +17,22 @@ from collections.abc import Callable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
-from geometry_msgs.msg import (
-    PointStamped,
-    PolygonStamped,
-    PoseStamped,
-    TwistStamped,
-    Vector3Stamped,
-)
+from fuzzypi_common.qos import QosWatch, contract_subscription
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from fuzzypi_sim.commands import CommandCounters
 from fuzzypi_sim.driver_core import DriverCore, DriverParams, DriverStatus
 from fuzzypi_sim.errors import SimError
-from fuzzypi_sim.messages import diagnostics_message, state_messages, support_messages
+from fuzzypi_sim.messages import MOMENTUM, StateTopics, diagnostics_message
 from fuzzypi_sim.parameters import declare_driver_params
 from fuzzypi_sim.state import Plant, WorldState
 
 COMMAND_TOPIC = '/arm_controller/commands'
-MOMENTUM = '/torso/angular_momentum'
-TRUTH_POSE = '/truth/torso/pose'  # the simulator's ground truth, whatever torso_state says
-TRUTH_MOMENTUM = '/truth/torso/angular_momentum'
-TRUTH_TWIST = '/truth/torso/twist'
 EXIT_BAD_CONFIG = 2  # exit code of a driver that cannot start on its configuration
 START_ERRORS = (SimError, ParameterException, ValueError, TypeError)
 
@@ -68,22 +52,8 @@ class DriverNode(Node):
         self.get_logger().info(str(self.plant))
         self.core = DriverCore(params, self.plant, self, self.get_logger())
 
-        self._pub_clock = contract_publisher(self, Clock, '/clock')
-        self._pub_joints = contract_publisher(self, JointState, '/joint_states')
-        self._pub_imu = contract_publisher(self, Imu, '/imu/torso')
-        # Ground truth, always; on the contract topics too unless estimator_node provides them.
-        self._pub_truth_pose = contract_publisher(self, PoseStamped, TRUTH_POSE)
-        self._pub_truth_momentum = contract_publisher(self, Vector3Stamped, TRUTH_MOMENTUM)
-        self._pub_truth_twist = contract_publisher(self, TwistStamped, TRUTH_TWIST)
-        self._pub_momentum = self._pub_pose = self._pub_twist = None
-        if params.torso_state == 'truth':
-            self._pub_momentum = contract_publisher(self, Vector3Stamped, MOMENTUM)
-            self._pub_pose = contract_publisher(self, PoseStamped, '/torso/pose')
-            self._pub_twist = contract_publisher(self, TwistStamped, '/torso/twist')
+        self.topics = StateTopics(self, params.torso_state, params.world_frame, params.base_link)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        # The balance read-out (centre of pressure, support polygon) of a plant that has one.
-        self._pub_cop = contract_publisher(self, PointStamped, '/support/cop')
-        self._pub_polygon = contract_publisher(self, PolygonStamped, '/support/polygon')
         self._sub_cmd = contract_subscription(
             self, Float64MultiArray, COMMAND_TOPIC, self._on_command
         )
@@ -124,11 +94,11 @@ class DriverNode(Node):
         if self._sub_cmd.get_publisher_count() < 1:
             missing.append(f'a publisher on {COMMAND_TOPIC}')
         n = self.params.lockstep_min_subscribers
-        ours = [(self._pub_joints, '/joint_states')]
-        if self._pub_momentum is not None:
-            ours.append((self._pub_momentum, MOMENTUM))
+        ours = [(self.topics.joints, '/joint_states')]
+        if self.topics.momentum is not None:
+            ours.append((self.topics.momentum, MOMENTUM))
         else:
-            ours.append((self._pub_imu, '/imu/torso'))
+            ours.append((self.topics.imu, '/imu/torso'))
             if self.count_publishers(MOMENTUM) < 1:
                 missing.append(f'a publisher on {MOMENTUM} (estimator_node)')
             if self.count_subscribers(MOMENTUM) < n:
@@ -166,26 +136,7 @@ class DriverNode(Node):
 
     # ---- the core's output --------------------------------------------------------------------
     def publish_state(self, stamp_ns: int, state: WorldState) -> None:
-        p = self.params
-        m = state_messages(state, stamp_ns, p.world_frame, p.base_link)
-        # The clock first (a recorder stamps with it), then what the controllers answer from
-        # (the answer's latency starts here), then the rest.
-        self._pub_clock.publish(m.clock)
-        if self._pub_pose is not None:
-            self._pub_pose.publish(m.pose)
-        if self._pub_twist is not None:
-            self._pub_twist.publish(m.twist)
-        if self._pub_momentum is not None:
-            self._pub_momentum.publish(m.momentum)
-        self._pub_imu.publish(m.imu)
-        self._pub_joints.publish(m.joints)
-        self._pub_truth_pose.publish(m.pose)
-        self._pub_truth_momentum.publish(m.momentum)
-        self._pub_truth_twist.publish(m.twist)
-        support = support_messages(state, stamp_ns, p.world_frame)
-        if support is not None:
-            self._pub_cop.publish(support[0])
-            self._pub_polygon.publish(support[1])
+        self.topics.publish(stamp_ns, state)
 
     def publish_status(self, status: DriverStatus) -> None:
         self._pub_diag.publish(diagnostics_message(self.get_name(), status))

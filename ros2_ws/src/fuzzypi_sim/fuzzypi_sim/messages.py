@@ -6,7 +6,7 @@ stamped with the step's integer-ns stamp; the pose, twist and momentum also go t
 ``/truth/torso/*``),
 :func:`support_messages` (``/support/cop``, ``/support/polygon``: the balance read-out of a plant
 that has one) and :func:`diagnostics_message` (``/diagnostics``). Frames and units are those of
-the top-level README's driver contract.
+the top-level README's driver contract. :class:`StateTopics` publishes a step's messages.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from typing import NamedTuple
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from fuzzypi_common.qos import contract_publisher
 from fuzzypi_common.stamps import set_stamp
 from geometry_msgs.msg import (
     Point32,
@@ -24,6 +25,7 @@ from geometry_msgs.msg import (
     TwistStamped,
     Vector3Stamped,
 )
+from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
@@ -118,3 +120,52 @@ def diagnostics_message(name: str, status: DriverStatus) -> DiagnosticArray:
     msg = DiagnosticArray(status=[entry])
     set_stamp(msg.header.stamp, status.stamp_ns)
     return msg
+
+
+TRUTH_POSE = '/truth/torso/pose'  # the simulator's ground truth, whatever torso_state says
+TRUTH_MOMENTUM = '/truth/torso/angular_momentum'
+TRUTH_TWIST = '/truth/torso/twist'
+MOMENTUM = '/torso/angular_momentum'
+
+
+class StateTopics:
+    """A driver's state publishers (contract QoS) and the order a step goes out in.
+
+    The torso's pose, twist and momentum go to ``/truth/torso/*`` always and, with
+    ``torso_state: truth``, to ``/torso/pose``, ``/torso/twist`` and ``/torso/angular_momentum``
+    too; with ``torso_state: estimator`` those three are ``estimator_node``'s."""
+
+    def __init__(self, node: Node, torso_state: str, world_frame: str, base_link: str) -> None:
+        self.world_frame, self.base_link = world_frame, base_link
+        self.clock = contract_publisher(node, Clock, '/clock')
+        self.joints = contract_publisher(node, JointState, '/joint_states')
+        self.imu = contract_publisher(node, Imu, '/imu/torso')
+        self.truth_pose = contract_publisher(node, PoseStamped, TRUTH_POSE)
+        self.truth_momentum = contract_publisher(node, Vector3Stamped, TRUTH_MOMENTUM)
+        self.truth_twist = contract_publisher(node, TwistStamped, TRUTH_TWIST)
+        self.momentum = self.pose = self.twist = None
+        if torso_state == 'truth':
+            self.momentum = contract_publisher(node, Vector3Stamped, MOMENTUM)
+            self.pose = contract_publisher(node, PoseStamped, '/torso/pose')
+            self.twist = contract_publisher(node, TwistStamped, '/torso/twist')
+        # The balance read-out (centre of pressure, support polygon) of a plant that has one.
+        self.cop = contract_publisher(node, PointStamped, '/support/cop')
+        self.polygon = contract_publisher(node, PolygonStamped, '/support/polygon')
+
+    def publish(self, stamp_ns: int, state: WorldState) -> None:
+        m = state_messages(state, stamp_ns, self.world_frame, self.base_link)
+        # The clock first (a recorder stamps with it), then what the controllers answer from
+        # (the answer's latency starts here), then the rest.
+        self.clock.publish(m.clock)
+        for pub, msg in ((self.pose, m.pose), (self.twist, m.twist), (self.momentum, m.momentum)):
+            if pub is not None:
+                pub.publish(msg)
+        self.imu.publish(m.imu)
+        self.joints.publish(m.joints)
+        self.truth_pose.publish(m.pose)
+        self.truth_momentum.publish(m.momentum)
+        self.truth_twist.publish(m.twist)
+        support = support_messages(state, stamp_ns, self.world_frame)
+        if support is not None:
+            self.cop.publish(support[0])
+            self.polygon.publish(support[1])
