@@ -212,6 +212,7 @@ class HumanoidWorld(PhysicsClient):
             pb.restoreState(fileName=settled.bullet_file, physicsClientId=c)
             self._integral = settled.integral.copy()
             self._tau = settled.tau.copy()
+            self._read_joints()
         self._update_damping()
         self._v_prev = self._torso_kinematics()[2]
         self._state = self._measure()
@@ -223,6 +224,7 @@ class HumanoidWorld(PhysicsClient):
         self._integral = np.zeros(len(self._arm))
         self._tau = np.zeros(len(self._movable))
         self._place_on_ground()
+        self._read_joints()
         zero = np.zeros(len(self._arm))
         for i in range(round(cfg.settle_time / cfg.physics_step)):
             if i % cfg.physics_steps == 0:
@@ -341,13 +343,18 @@ class HumanoidWorld(PhysicsClient):
         )
 
     # ---- stepping -----------------------------------------------------------------------------
-    def _update_damping(self, q: list[float] | None = None) -> None:
-        """Implicitly discretised upper-body damping D (M_u + dt D)^-1 M_u at this posture
-        (``q``: the joint positions, read here when not given)."""
-        c = self._client
-        if q is None:
-            q = [s[0] for s in pb.getJointStates(self.body, self._movable, physicsClientId=c)]
-        m = pb.calculateMassMatrix(self.body, q, physicsClientId=c)  # nested lists
+    def _read_joints(self) -> None:
+        """Read every movable joint's position and velocity: after each physics step (the
+        state the next one starts from, and the one a control step measures) and after the
+        world is placed or restored. Nothing else moves the joints between two reads."""
+        states = pb.getJointStates(self.body, self._movable, physicsClientId=self._client)
+        self._q_list = [s[0] for s in states]
+        self._q = np.array(self._q_list)
+        self._qd = np.array([s[1] for s in states])
+
+    def _update_damping(self) -> None:
+        """Implicitly discretised upper-body damping D (M_u + dt D)^-1 M_u at this posture."""
+        m = pb.calculateMassMatrix(self.body, self._q_list, physicsClientId=self._client)
         rows, cols = self._mass_block
         if isinstance(rows, slice):  # only the block becomes an array: a third of the cost
             m_u = np.array([row[cols] for row in m[rows]])
@@ -362,28 +369,33 @@ class HumanoidWorld(PhysicsClient):
         )
 
     def _physics_step(self, q_dot_cmd: np.ndarray) -> None:
-        c = self._client
-        states = pb.getJointStates(self.body, self._movable, physicsClientId=c)
-        n = len(states)
-        q = np.fromiter((s[0] for s in states), float, n)
-        qd = np.fromiter((s[1] for s in states), float, n)
+        """One physics step under the servos' torques (module docstring) at the joints' last
+        read state; the joints are read again after it."""
+        q, qd = self._q, self._qd
         arm = self._arm_index
         target = self._target
         target[arm] = q_dot_cmd
-        err = q_dot_cmd - qd[arm]
-        tau = self._kp * (self._q0 - q) + self._damping_eff @ (target - qd)
+        velocity_error = target - qd  # on the arm q_dot_cmd - qd, the velocity loop's error
+        tau = self._kp * (self._q0 - q) + self._damping_eff @ velocity_error
+        integral = self._integral + velocity_error[arm] * self._dt
         # np.minimum(np.maximum(.)) is np.clip without its Python overhead, the same values
         self._integral = np.minimum(
-            np.maximum(self._integral + err * self._dt, self._neg_integral_limit),
+            np.maximum(integral, self._neg_integral_limit, out=integral),
             self._integral_limit,
+            out=integral,
         )
-        tau[arm] += self._ki * self._integral
-        tau = np.minimum(np.maximum(tau, self._neg_effort_limits), self.effort_limits)
+        tau[arm] += self._ki * integral
+        np.minimum(np.maximum(tau, self._neg_effort_limits, out=tau), self.effort_limits, out=tau)
         pb.setJointMotorControlArray(
-            self.body, self._movable, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=c
+            self.body,
+            self._movable,
+            pb.TORQUE_CONTROL,
+            forces=tau.tolist(),
+            physicsClientId=self._client,
         )
-        pb.stepSimulation(physicsClientId=c)
+        pb.stepSimulation(physicsClientId=self._client)
         self._tau = tau
+        self._read_joints()
 
     def step(self, arm_velocity_command: Sequence[float]) -> WorldState:
         """Advance one control period with the arm velocity command [rad/s, arm_joints order]."""
@@ -393,7 +405,7 @@ class HumanoidWorld(PhysicsClient):
             self._pending.append(cmd)
             cmd = self._pending.popleft()
         self._v_prev = self._v
-        self._update_damping(self._q_list)
+        self._update_damping()
         n = self.config.physics_steps
         for i in range(self._step * n, (self._step + 1) * n):
             if self._push[0] <= i < self._push[1]:
@@ -450,9 +462,7 @@ class HumanoidWorld(PhysicsClient):
     def _measure(self) -> WorldState:
         """Read the physics out once per step; the sensors' realism acts here."""
         cfg, c = self.config, self._client
-        states = pb.getJointStates(self.body, self._movable, physicsClientId=c)
-        self._q_list = [s[0] for s in states]
-        q = np.array(self._q_list)
+        q = self._q
         links = pb.getLinkStates(
             self.body,
             self._readout,
@@ -499,7 +509,7 @@ class HumanoidWorld(PhysicsClient):
             time=self._step * cfg.control_period,
             joint_names=self.joint_names,
             positions=measured,
-            velocities=np.array([s[1] for s in states]),
+            velocities=self._qd,
             efforts=self._tau.copy(),
             torso_position=origin,
             torso_orientation=quat,
