@@ -29,6 +29,7 @@ from __future__ import annotations
 from collections import Counter, OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -136,16 +137,23 @@ def arm_positions(names: Sequence[str], positions: Sequence[float], joints: Sequ
     """The arm's joint positions (``joints`` order) out of a whole-body joint state, checked."""
     if len(names) != len(positions):
         raise RejectedInputError('joint state names/positions size mismatch')
+    q = np.array([positions[i] for i in _columns(tuple(names), tuple(joints))], float)
+    if not np.isfinite(q).all():
+        raise RejectedInputError('non-finite arm joint position')
+    return q
+
+
+@lru_cache(maxsize=16)
+def _columns(names: tuple[str, ...], joints: tuple[str, ...]) -> tuple[int, ...]:
+    """Where each of ``joints`` is in a joint state's ``names`` (a driver sends the same names
+    every step: looked up once)."""
     index = {name: i for i, name in enumerate(names)}
     if len(index) != len(names):
         raise RejectedInputError('joint state with duplicate names')
     missing = [j for j in joints if j not in index]
     if missing:
         raise RejectedInputError(f'joint state without {missing}')
-    q = np.array([positions[index[j]] for j in joints], float)
-    if not np.all(np.isfinite(q)):
-        raise RejectedInputError('non-finite arm joint position')
-    return q
+    return tuple(index[j] for j in joints)
 
 
 class Answer(NamedTuple):

@@ -335,7 +335,7 @@ class IKSolver:
             raise IKInputError(
                 f'task velocity has shape {x.shape}, expected ({self.task_dim},) ({task} task)'
             )
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():
             raise IKInputError(f'task velocity is not finite: {x}')
         return x
 
@@ -411,8 +411,9 @@ class IKSolver:
         n = self.kin.n
         c, j = uniform_scale_into_bounds(qdot, lo, hi)
         saturated: list[int] = []
-        free = np.ones(n, bool)
-        fixed = np.zeros(n)
+        if c < 1.0:
+            free = np.ones(n, bool)
+            fixed = np.zeros(n)
         while c < 1.0 and j >= 0 and len(saturated) < n - 1:
             # Only a position bound (tighter than the velocity limit) is worth saturating: a
             # velocity limit is met by the uniform scaling below, which keeps the direction.

@@ -78,16 +78,17 @@ def matrix_from_pose(position: Sequence[float], quaternion_xyzw: Sequence[float]
     if not math.isfinite(n) or n < 1e-9:
         raise KinematicsError(f'quaternion {quaternion_xyzw!r} is not a rotation (norm {n})')
     x, y, z, w = x / n, y / n, z / n, w / n
-    T = np.eye(4)
-    T[:3, :3] = [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ]
-    T[:3, 3] = [float(c) for c in position]
-    if not np.all(np.isfinite(T[:3, 3])):
+    px, py, pz = (float(c) for c in position)
+    if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(pz)):
         raise KinematicsError(f'position {position!r} is not finite')
-    return T
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w), px],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w), py],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y), pz],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
 
 
 def quaternion_from_matrix(R: np.ndarray) -> np.ndarray:
@@ -216,6 +217,9 @@ class ArmKinematics:
         self._prefix[0] = np.eye(4)
         self._pre_views = [self._prefix[i] for i in range(n + 1)]
         self._G_views = [self._G[i] for i in range(n)]
+        # The q (its bytes) _prefix holds: a control step's FK (the end-effector pose) and its
+        # IK's Jacobian are at the same q, so the second finds the products made.
+        self._prefix_q = b''
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -307,7 +311,7 @@ class ArmKinematics:
             raise KinematicsError(
                 f'q has shape {qa.shape}, expected ({self.n},) for {list(self.joint_names)}'
             )
-        if not np.all(np.isfinite(qa)):
+        if not np.isfinite(qa).all():
             raise KinematicsError(f'q is not finite: {qa}')
         return qa
 
@@ -317,8 +321,11 @@ class ArmKinematics:
 
         The exponentials come from one batched Rodrigues product, then n 4x4 products in the
         order of eq. 1. The returned array is an internal buffer (this object is not
-        thread-safe).
+        thread-safe), kept for the next call at the same ``q`` (a float array).
         """
+        key = q.tobytes()
+        if key == self._prefix_q:
+            return self._prefix
         np.sin(q, out=self._sin)
         np.cos(q, out=self._cos)
         np.subtract(1.0, self._cos, out=self._cos)
@@ -326,6 +333,7 @@ class ArmKinematics:
         pre, G, mm = self._pre_views, self._G_views, np.matmul
         for i in range(self.n):
             mm(pre[i], G[i], out=pre[i + 1])
+        self._prefix_q = key
         return self._prefix
 
     def _frames(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -345,7 +353,7 @@ class ArmKinematics:
         self, q: JointVector, *, check: bool = True
     ) -> tuple[np.ndarray, np.ndarray]:
         """``(g_st(q), J_s(q))``: eq. 1 and eq. 4 in one pass (4x4 and 6xn, ``[w; v]`` rows)."""
-        qa = self.check_q(q) if check else np.asarray(q)
+        qa = self.check_q(q) if check else np.asarray(q, dtype=float)
         T, w, p = self._frames(qa)
         J = np.empty((6, self.n))
         J[:3] = w.T
@@ -357,7 +365,7 @@ class ArmKinematics:
     ) -> tuple[np.ndarray, np.ndarray]:
         """``(g_st(q), J_task)`` with ``J_task`` the 3xn position (or 6xn ``[p_dot; w]``) task
         Jacobian in the base frame: column i is ``w_i x (p_ee - p_i)`` over ``w_i``."""
-        qa = self.check_q(q) if check else np.asarray(q)
+        qa = self.check_q(q) if check else np.asarray(q, dtype=float)
         T, w, p = self._frames(qa)
         Jp = self._cross(w, T[:3, 3] - p)
         if not full:

@@ -50,7 +50,7 @@ def check_command(values: Sequence[float], velocity_limits: Sequence[float]) -> 
             np.zeros(n), Verdict.WRONG_LENGTH, f'{len(values)} values for {n} arm joints'
         )
     q_dot = np.asarray(values, dtype=float)
-    if not np.all(np.isfinite(q_dot)):
+    if not np.isfinite(q_dot).all():
         bad = [i for i, v in enumerate(q_dot) if not math.isfinite(v)]
         return CommandCheck(np.zeros(n), Verdict.NON_FINITE, f'non-finite values at {bad}')
     clamped = np.clip(q_dot, -limits, limits)

@@ -218,7 +218,7 @@ def arm_command(values: Sequence[float], n: int) -> np.ndarray:
     cmd = np.asarray(values, dtype=float)
     if cmd.shape != (n,):
         raise CommandError(f'arm command must have {n} values, got {cmd.shape}')
-    if not np.all(np.isfinite(cmd)):
+    if not np.isfinite(cmd).all():
         raise CommandError(f'arm command must be finite, got {cmd.tolist()}')
     return cmd
 
