@@ -53,8 +53,8 @@ def check_command(values: Sequence[float], velocity_limits: Sequence[float]) -> 
     if not np.isfinite(q_dot).all():
         bad = [i for i, v in enumerate(q_dot) if not math.isfinite(v)]
         return CommandCheck(np.zeros(n), Verdict.NON_FINITE, f'non-finite values at {bad}')
-    clamped = np.clip(q_dot, -limits, limits)
-    if np.any(clamped != q_dot):
+    clamped = np.minimum(np.maximum(q_dot, -limits), limits)  # np.clip's values, less overhead
+    if (clamped != q_dot).any():
         over = [i for i in range(n) if clamped[i] != q_dot[i]]
         return CommandCheck(clamped, Verdict.CLAMPED, f'clamped to velocity limits at {over}')
     return CommandCheck(q_dot, Verdict.OK)

@@ -94,6 +94,7 @@ import tempfile
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
+from itertools import chain
 from pathlib import Path
 
 import numpy as np
@@ -151,24 +152,29 @@ def convex_hull(points: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
     pts = sorted(set(map(tuple, points)))
     if len(pts) <= 2:
         return np.array(pts, dtype=float).reshape(-1, 2)
-
-    def half(seq):
-        out: list[tuple[float, float]] = []
-        for p in seq:
-            while (
-                len(out) >= 2
-                and (
-                    (out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
-                    - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])
-                )
-                <= 0
-            ):
-                out.pop()
-            out.append(p)
-        return out
-
-    lower, upper = half(pts), half(reversed(pts))
+    lower, upper = _half_hull(pts), _half_hull(pts[::-1])
     return np.array(lower[:-1] + upper[:-1], dtype=float)
+
+
+def _half_hull(pts: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """One chain of Andrew's algorithm over ``pts`` in order: each point drops the last kept
+    one while the turn from the one before is not to the left."""
+    out: list[tuple[float, float]] = []
+    for p in pts:
+        px, py = p
+        while len(out) >= 2:
+            (ax, ay), (bx, by) = out[-2], out[-1]
+            if not (bx - ax) * (py - ay) - (by - ay) * (px - ax) <= 0:
+                break
+            out.pop()
+        out.append(p)
+    return out
+
+
+def _rows(rows: Sequence[Sequence[float]], n: int, width: int) -> np.ndarray:
+    """``np.array(rows)`` of ``n`` rows of ``width`` floats (PyBullet's tuples), the same
+    values, without numpy's discovery of a nested sequence's shape."""
+    return np.fromiter(chain.from_iterable(rows), float, n * width).reshape(n, width)
 
 
 def _index(indices: np.ndarray) -> slice | np.ndarray:
@@ -357,7 +363,7 @@ class HumanoidWorld(PhysicsClient):
         m = pb.calculateMassMatrix(self.body, self._q_list, physicsClientId=self._client)
         rows, cols = self._mass_block
         if isinstance(rows, slice):  # only the block becomes an array: a third of the cost
-            m_u = np.array([row[cols] for row in m[rows]])
+            m_u = _rows([row[cols] for row in m[rows]], len(self._damping_u), len(self._damping_u))
         else:
             m_u = np.array(m)[rows, cols]
         # D diagonal: D X is a row scaling and M_u + dt D adds to the diagonal, bit for bit
@@ -472,10 +478,10 @@ class HumanoidWorld(PhysicsClient):
         )
         n_ub = len(self._upper_body)
         ub = links[:n_ub]
-        com = np.array([s[0] for s in ub])
-        rot = np.array([pb.getMatrixFromQuaternion(s[1]) for s in ub]).reshape(-1, 3, 3)
-        v = np.array([s[6] for s in ub])
-        w_links = np.array([s[7] for s in ub])
+        com = _rows([s[0] for s in ub], n_ub, 3)
+        rot = _rows([pb.getMatrixFromQuaternion(s[1]) for s in ub], n_ub, 9).reshape(-1, 3, 3)
+        v = _rows([s[6] for s in ub], n_ub, 3)
+        w_links = _rows([s[7] for s in ub], n_ub, 3)
         t = ub[self._ub_torso]
         origin, quat, w = np.array(t[4]), np.array(t[5]), np.array(t[7])
         # the torso origin's velocity v_com + w x (origin - com), in plain floats: one vector
