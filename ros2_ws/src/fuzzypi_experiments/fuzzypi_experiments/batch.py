@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+from fuzzypi_common.frames import torso_pitch
 from fuzzypi_common.stamps import period_ns as stamps_period_ns
 from fuzzypi_common.stamps import seconds
 from fuzzypi_control.config import controller_step, fuzzy_pi_parameters, ik_step, read_documents
@@ -138,6 +139,7 @@ def simulate(
 def _series(name: str, steps: list[tuple]) -> RunSeries:
     outs = [s[3] for s in steps]
     stamps = np.array([seconds(s[0]) for s in steps])
+    orientation = np.array([s[1].torso_orientation for s in steps])
     t = np.array([o.trajectory_time for o in outs], dtype=float)
     return RunSeries(
         name=name,
@@ -146,7 +148,7 @@ def _series(name: str, steps: list[tuple]) -> RunSeries:
         momentum_t=stamps,
         momentum=np.array([s[2] for s in steps], dtype=float),
         pitch_t=stamps,
-        pitch=np.array([s[1].torso_pitch for s in steps], dtype=float),
+        pitch=torso_pitch(*(np.ascontiguousarray(c) for c in orientation.T)),
         t0=float(stamps[0] - t[0]),
     )
 
@@ -155,8 +157,8 @@ def _plant(steps: list[tuple], arm: list[int]) -> PlantSeries:
     states = [s[1] for s in steps]
     return PlantSeries(
         stamps=np.array([seconds(s[0]) for s in steps]),
-        positions=np.array([s.positions[arm] for s in states]),
-        efforts=np.array([s.efforts[arm] for s in states]),
+        positions=np.array([s.positions for s in states]).take(arm, axis=1),
+        efforts=np.array([s.efforts for s in states]).take(arm, axis=1),
         commands=np.array([s[4] for s in steps], dtype=float),
         torso_position=np.array([s.torso_position for s in states]),
         torso_orientation=np.array([s.torso_orientation for s in states]),

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from itertools import chain
+from operator import attrgetter
 from pathlib import Path
 from typing import Any
 
@@ -57,15 +59,23 @@ def run_name(condition: str, controller: str) -> str:
     return f'{condition}_{controller}'
 
 
+AXIS_FIELDS = ('desired', 'measured', 'command', 'kp', 'ki', 'saturated')  # of RunSeries
+_axis_fields = attrgetter(*AXIS_FIELDS)
+
+
 def axis_series(steps: Sequence[Any]) -> dict[str, np.ndarray]:
     """The (N, 3) per-axis fields of ``RunSeries`` from N steps whose ``axes`` carry them
-    (``/fuzzy_pi/state`` messages of a bag, or the controller's ``ControlOutput`` in process)."""
-
-    def per_axis(field: str, kind: type) -> np.ndarray:
-        return np.array([[getattr(a, field) for a in s.axes] for s in steps], dtype=kind)
-
-    fields = {f: per_axis(f, float) for f in ('desired', 'measured', 'command', 'kp', 'ki')}
-    return {**fields, 'saturated': per_axis('saturated', bool)}
+    (``/fuzzy_pi/state`` messages of a bag, or the controller's ``ControlOutput`` in process).
+    Every field of every step in one pass, as floats (``saturated``: 1.0 or 0.0, then bool)."""
+    n = len(steps)
+    flat = np.fromiter(
+        chain.from_iterable(_axis_fields(a) for s in steps for a in s.axes),
+        float,
+        n * 3 * len(AXIS_FIELDS),
+    ).reshape(n, 3, len(AXIS_FIELDS))
+    fields = {f: np.ascontiguousarray(flat[:, :, i]) for i, f in enumerate(AXIS_FIELDS)}
+    fields['saturated'] = fields['saturated'] != 0.0
+    return fields
 
 
 def load_run(bag_dir: Path) -> RunSeries:
