@@ -349,7 +349,7 @@ class IKStep:
         last = self.last_command if self.last_command is not None else np.zeros(len(qdot))
         out, limited = limit_acceleration(qdot, last, self.acceleration_limits, self.dt)
         self.last_command = np.asarray(out, dtype=float)
-        return [float(v) for v in out], limited
+        return self.last_command.tolist(), limited
 
     def _pose_of(self, stamp: int) -> np.ndarray | None:
         T_wt = self._poses.get(stamp)
@@ -481,10 +481,10 @@ class ControlStep:
         if T is None:
             raise RejectedInputError(f'step {stamp} ns: no end-effector pose (state not paired)')
         self.control.momentum(stamp, momentum)
-        out = self.control.pose(stamp, [float(v) for v in T[:3, 3]])
+        out = self.control.pose(stamp, T[:3, 3].tolist())  # tolist: the doubles as floats
         if out is None:
             raise RejectedInputError(f'step {stamp} ns: the controller gave no answer')
-        velocity = [float(v) for v in out.velocity]
+        velocity = out.velocity.tolist()
         answer = self.ik.command(stamp, self.ik.world_frame, velocity, (0.0, 0.0, 0.0))
         return StepResult(T, out, answer)
 

@@ -158,8 +158,7 @@ class ControlOutput:
         return tuple(a.desired for a in self.axes)  # type: ignore[return-value]
 
 
-@dataclass(frozen=True)
-class _Memory:
+class _Memory(NamedTuple):
     """What one step leaves for the next."""
 
     stamp: float
@@ -441,7 +440,7 @@ def _limit(u: list[float], speed_limit: float) -> list[float]:
 
 def _vec3(v: Sequence[float], name: str) -> Vec3:
     try:
-        out = tuple(float(c) for c in v)
+        out = tuple(map(float, v))
     except (TypeError, ValueError) as exc:
         raise ValueError(f'{name}: expected 3 numbers, got {v!r}') from exc
     if len(out) != 3:

@@ -111,11 +111,15 @@ class FuzzyVariable:
 
     def membership(self, x: float) -> tuple[float, ...]:
         """Membership of ``x`` in each of the five sets (sums to 1)."""
-        i, lo, hi = self.fire(x)
-        mu = [0.0] * N_SETS
-        mu[i] = lo
-        mu[i + 1] = hi
-        return tuple(mu)
+        return _memberships(*self.fire(x))
+
+
+def _memberships(i: int, lo: float, hi: float) -> tuple[float, ...]:
+    """The five memberships of a value that fires sets ``i`` (``lo``) and ``i + 1`` (``hi``)."""
+    mu = [0.0] * N_SETS
+    mu[i] = lo
+    mu[i + 1] = hi
+    return tuple(mu)
 
 
 class Inference(NamedTuple):
@@ -200,8 +204,14 @@ class FuzzyEngine:
         return min(vals), max(vals)
 
     def _weights(self, s: float, s_dot: float) -> tuple[int, float, float, float, float]:
-        j, a0, a1 = self.s.fire(s)
-        ell, b0, b1 = self.s_dot.fire(s_dot)
+        return self._weights_of(self.s.fire(s), self.s_dot.fire(s_dot))
+
+    def _weights_of(
+        self, s_fired: tuple[int, float, float], s_dot_fired: tuple[int, float, float]
+    ) -> tuple[int, float, float, float, float]:
+        """Rule strengths w_jl (eq. 11) of the <= 4 rules two fired inputs start (``fire``)."""
+        j, a0, a1 = s_fired
+        ell, b0, b1 = s_dot_fired
         if self._product:
             return j * N_SETS + ell, a0 * b0, a0 * b1, a1 * b0, a1 * b1
         return (
@@ -223,7 +233,8 @@ class FuzzyEngine:
 
     def evaluate(self, s: float, s_dot: float) -> Inference:
         """Crisp outputs plus the memberships and the 5x5 firing strengths."""
-        k, w00, w01, w10, w11 = self._weights(s, s_dot)
+        s_fired, s_dot_fired = self.s.fire(s), self.s_dot.fire(s_dot)
+        k, w00, w01, w10, w11 = self._weights_of(s_fired, s_dot_fired)
         total = w00 + w01 + w10 + w11
         outs = tuple(
             (w00 * t[k] + w01 * t[k + 1] + w10 * t[k + 5] + w11 * t[k + 6]) / total
@@ -231,7 +242,9 @@ class FuzzyEngine:
         )
         strength = [0.0] * (N_SETS * N_SETS)
         strength[k], strength[k + 1], strength[k + 5], strength[k + 6] = w00, w01, w10, w11
-        return Inference(outs, self.s.membership(s), self.s_dot.membership(s_dot), tuple(strength))
+        return Inference(
+            outs, _memberships(*s_fired), _memberships(*s_dot_fired), tuple(strength)
+        )
 
 
 def _singletons(values: Any, key: str) -> tuple[float, ...]:

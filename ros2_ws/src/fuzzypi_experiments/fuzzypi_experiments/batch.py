@@ -33,11 +33,13 @@ from __future__ import annotations
 
 import argparse
 import csv
+import gc
 import json
 import math
 import sys
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -104,7 +106,7 @@ def simulate(
     stop_ns = stamps_period_ns(duration)
     config = WorldConfig.from_parameters(sim)
     steps: list[tuple] = []
-    with HumanoidWorld(config) as world:
+    with HumanoidWorld(config) as world, _collector_paused():
         limits = np.asarray(world.velocity_limits, dtype=float)
         index = {n: i for i, n in enumerate(world.joint_names)}
         arm = [index[j] for j in config.arm_joints]
@@ -134,6 +136,20 @@ def simulate(
             if progress is not None and step % 250 == 0:
                 progress(seconds(step * period_ns))
     return BatchRun(_series(name, steps), _plant(steps, arm), config, time.monotonic() - start)
+
+
+@contextmanager
+def _collector_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector paused for a run's loop: every step allocates
+    containers that live to the run's end (its states and outputs), which the collector would
+    traverse again and again to free nothing."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def _series(name: str, steps: list[tuple]) -> RunSeries:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import xml.etree.ElementTree as ET
+from functools import lru_cache
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -39,10 +40,12 @@ class ModelConfig(Protocol):
     payload_radius: float
 
 
+@lru_cache(maxsize=8)  # every world of a batch loads the same model
 def with_payload(
     urdf_text: str, parent: str, mass: float, offset: Sequence[float], radius: float
 ) -> str:
-    """The URDF with a solid-sphere payload link ``payload`` fixed to ``parent`` at ``offset``."""
+    """The URDF with a solid-sphere payload link ``payload`` fixed to ``parent`` at ``offset``
+    (a hashable sequence, e.g. a tuple)."""
     root = ET.fromstring(urdf_text)
     if not any(link.get('name') == parent for link in root.iter('link')):
         raise ModelError(f'payload parent link {parent!r} is not in the URDF')
@@ -86,7 +89,7 @@ def model_urdf_text(config: ModelConfig) -> str:
         later = getattr(config, 'payload_pickup_time', 0.0) > 0
         mass = PICKUP_MASS_BEFORE if later else config.payload_mass
         text = with_payload(
-            text, config.ee_link, mass, config.payload_offset, config.payload_radius
+            text, config.ee_link, mass, tuple(config.payload_offset), config.payload_radius
         )
     return text
 

@@ -288,8 +288,9 @@ class HumanoidWorld(PhysicsClient):
         self._mass_block = _block(u + 6)  # the floating base's 6 DoF come first
         self._damping_block = _block(u)
         self._arm_index = _index(self._arm)
-        self._diagonal = np.diag_indices(len(u))
         self._damping_u = self._damping[u].copy()
+        self._dt_damping_u = cfg.physics_step * self._damping_u
+        self._damping_rows = self._damping_u[:, None]
         self._target = np.zeros(len(self._movable))
         self._dt = cfg.physics_step
         self._neg_integral_limit = -self._integral_limit
@@ -369,10 +370,8 @@ class HumanoidWorld(PhysicsClient):
         # D diagonal: D X is a row scaling and M_u + dt D adds to the diagonal, bit for bit
         # what the dense products give.
         m_u_dt = m_u.copy()
-        m_u_dt[self._diagonal] += self._dt * self._damping_u
-        self._damping_eff[self._damping_block] = self._damping_u[:, None] * np.linalg.solve(
-            m_u_dt, m_u
-        )
+        m_u_dt.reshape(-1)[:: len(m_u) + 1] += self._dt_damping_u  # its diagonal
+        self._damping_eff[self._damping_block] = self._damping_rows * np.linalg.solve(m_u_dt, m_u)
 
     def _physics_step(self, q_dot_cmd: np.ndarray) -> None:
         """One physics step under the servos' torques (module docstring) at the joints' last
