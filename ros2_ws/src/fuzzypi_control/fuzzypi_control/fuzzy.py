@@ -242,9 +242,7 @@ class FuzzyEngine:
         )
         strength = [0.0] * (N_SETS * N_SETS)
         strength[k], strength[k + 1], strength[k + 5], strength[k + 6] = w00, w01, w10, w11
-        return Inference(
-            outs, _memberships(*s_fired), _memberships(*s_dot_fired), tuple(strength)
-        )
+        return Inference(outs, _memberships(*s_fired), _memberships(*s_dot_fired), tuple(strength))
 
 
 def _singletons(values: Any, key: str) -> tuple[float, ...]:

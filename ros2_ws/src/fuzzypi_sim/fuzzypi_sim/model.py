@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import contextlib
 import xml.etree.ElementTree as ET
-from functools import lru_cache
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Protocol
 
 import numpy as np
