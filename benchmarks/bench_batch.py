@@ -14,7 +14,10 @@ unpowered robot only starts to sag), as in bench_sim. Bare and batch runs altern
 medians are reported, so that the machine's load weighs on both alike. The goal is the issue's:
 at least 4x real time per core, and at least 63 % of the bare rate.
 
-A breakdown per control step (CPU time of one warm run, thread clock) says where the rest goes.
+A breakdown of one warm run (CPU time, thread clock) says where the rest goes: per control step
+(stepping, the plant's Python around it, the control step, the runner's loop) and per run
+(building: parameters, cores, the world; the series at the end); the cold figure's note gives the
+settle's share.
 """
 
 from __future__ import annotations
@@ -86,8 +89,11 @@ def run() -> list[BenchResult]:
     where = (
         f'per control step, CPU: stepping {split["stepping"]:.0f} us, plant Python '
         f'{split["plant"]:.0f} us, control step {split["control"]:.0f} us, runner '
-        f'{split["runner"]:.0f} us'
+        f'{split["runner"]:.0f} us; per warm run: building {split["build"]:.0f} ms '
+        f'({split["build"] / split["total"]:.1%} of it: parameters, cores, world with the '
+        f'settled stance restored), series {split["series"]:.0f} ms'
     )
+    settle = DURATION / median(cold, 0) - DURATION / median(warm, 0)  # [CPU s]
     walls = (
         f'wall clock: warm {median(warm, 1):.2f}x, cold {median(cold, 1):.2f}x, bare '
         f'{median(bare, 1):.2f}x real time'
@@ -113,14 +119,20 @@ def run() -> list[BenchResult]:
         against_bare(
             'cold (settle simulated)',
             cold,
-            note='the first run of a settle key in a process: the 4 s settle before the reach',
+            note=(
+                'the first run of a settle key in a process: the 4 s settle before the reach, '
+                f'{settle:.2f} CPU s more than a warm run '
+                f'({settle * median(cold, 0) / DURATION:.1%} of a cold one)'
+            ),
         ),
     ]
 
 
 def _split(case) -> dict[str, float]:
-    """CPU time per control step [us] of one warm run, by where it goes."""
-    spent = {'stepping': 0.0, 'world': 0.0, 'control': 0.0}
+    """Where the CPU time of one warm run goes: per control step [us] (stepping, the plant's
+    Python, the control step, the runner's loop) and per run [ms] (building: parameters, the
+    cores and the world with its settled stance restored; the series at the end)."""
+    spent = {'stepping': 0.0, 'world': 0.0, 'control': 0.0, 'build': 0.0, 'series': 0.0}
 
     def timed(key, f):
         def g(*a, **k):
@@ -136,6 +148,12 @@ def _split(case) -> dict[str, float]:
         (world_module.pb, 'stepSimulation', 'stepping'),
         (world_module.HumanoidWorld, 'step', 'world'),
         (batch.ControlStep, 'step', 'control'),
+        (batch, 'case_parameters', 'build'),
+        (batch, 'ik_step', 'build'),
+        (batch, 'controller_step', 'build'),
+        (batch, 'HumanoidWorld', 'build'),
+        (batch, '_series', 'series'),
+        (batch, '_plant', 'series'),
     )
     saved = [(obj, name, getattr(obj, name)) for obj, name, _ in originals]
     try:
@@ -148,11 +166,15 @@ def _split(case) -> dict[str, float]:
         for obj, name, f in saved:
             setattr(obj, name, f)
     steps = len(run.series.t)
+    loop = total - spent['world'] - spent['control'] - spent['build'] - spent['series']
     return {
         'stepping': spent['stepping'] / steps * 1e6,
         'plant': (spent['world'] - spent['stepping']) / steps * 1e6,
         'control': spent['control'] / steps * 1e6,
-        'runner': (total - spent['world'] - spent['control']) / steps * 1e6,
+        'runner': loop / steps * 1e6,
+        'build': spent['build'] * 1e3,
+        'series': spent['series'] * 1e3,
+        'total': total * 1e3,
     }
 
 

@@ -18,6 +18,10 @@ from typing import Any
 import yaml
 from fuzzypi_common.paths import resolve_path  # the one rule for path parameters
 
+# libyaml's parser where PyYAML has it (the same documents, a tenth of the time: every batch run
+# reads three nodes' files), else PyYAML's own.
+_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+
 
 class ParamsError(ValueError):
     """A parameter file cannot be used."""
@@ -37,7 +41,7 @@ def load_mapping(
     allowed there; ``empty_is_empty``: an empty file reads as ``{}`` instead of being refused.
     """
     try:
-        doc = yaml.safe_load(path.read_text())
+        doc = yaml.load(path.read_text(), Loader=_LOADER)
     except OSError as exc:
         raise error(f'{path}: cannot read: {exc.strerror}') from exc
     except yaml.YAMLError as exc:
