@@ -108,6 +108,7 @@ from fuzzypi_sim.state import WorldState
 
 __all__ = ['HumanoidWorld', 'WorldConfig', 'WorldState']
 
+_UP_G = (0.0, 0.0, GRAVITY)  # [m/s^2] what an accelerometer at rest reads, world axes
 FOOT_CONTACT_FORCE = 1.0  # [N] a foot carrying more than this is part of the support polygon
 STREAMS = ('encoder', 'gyro', 'accel')  # one noise stream per sensor, spawned in this order
 
@@ -220,7 +221,7 @@ class HumanoidWorld(PhysicsClient):
             self._tau = settled.tau.copy()
             self._read_joints()
         self._update_damping()
-        self._v_prev = self._torso_kinematics()[2]
+        self._v_prev = tuple(self._torso_kinematics()[2].tolist())
         self._state = self._measure()
         return self._state
 
@@ -486,11 +487,13 @@ class HumanoidWorld(PhysicsClient):
         # the torso origin's velocity v_com + w x (origin - com), in plain floats: one vector
         (vx, vy, vz), (wx, wy, wz), (ox, oy, oz), (cx, cy, cz) = t[6], t[7], t[4], t[0]
         dx, dy, dz = ox - cx, oy - cy, oz - cz
-        self._v = np.array([vx + (wy * dz - wz * dy), vy + (wz * dx - wx * dz),
-                            vz + (wx * dy - wy * dx)])  # fmt: skip
+        self._v = (vx + (wy * dz - wz * dy), vy + (wz * dx - wx * dz), vz + (wx * dy - wy * dx))
         momentum = momentum_about(origin, self._ub_mass, self._ub_inertia, com, rot, v, w_links)
-        r = np.array(pb.getMatrixFromQuaternion(t[5])).reshape(3, 3)
-        accel = (self._v - self._v_prev) / cfg.control_period + np.array([0.0, 0.0, GRAVITY])
+        matrix = pb.getMatrixFromQuaternion(t[5])
+        r = np.array(matrix).reshape(3, 3)
+        # (v - v_prev) / period + g, element by element as numpy would
+        period = cfg.control_period
+        accel = np.array([(a - b) / period + g for a, b, g in zip(self._v, self._v_prev, _UP_G)])
         gyro = r.T @ w
         acc = r.T @ accel
         if cfg.gyro_bias != (0.0, 0.0, 0.0):
@@ -508,7 +511,7 @@ class HumanoidWorld(PhysicsClient):
             count = 2.0 * math.pi / cfg.encoder_counts
             measured = np.round(measured / count) * count
         cop, polygon, forces = self._balance(links[n_ub:])
-        tilt = math.acos(max(-1.0, min(1.0, r[2, 2])))
+        tilt = math.acos(max(-1.0, min(1.0, matrix[8])))  # matrix[8] = r[2, 2]
         return WorldState(
             step=self._step,
             time=self._step * cfg.control_period,
@@ -521,7 +524,7 @@ class HumanoidWorld(PhysicsClient):
             imu_angular_velocity=gyro,
             imu_linear_acceleration=acc,
             angular_momentum=momentum,
-            fallen=bool(origin[2] < cfg.fall_height or tilt > cfg.fall_tilt),
+            fallen=oz < cfg.fall_height or tilt > cfg.fall_tilt,
             true_positions=q,
             ee_position=np.array(ub[self._ub_ee][4]),
             cop=cop,
