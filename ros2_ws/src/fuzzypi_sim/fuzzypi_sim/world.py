@@ -493,7 +493,9 @@ class HumanoidWorld(PhysicsClient):
         r = np.array(matrix).reshape(3, 3)
         # (v - v_prev) / period + g, element by element as numpy would
         period = cfg.control_period
-        accel = np.array([(a - b) / period + g for a, b, g in zip(self._v, self._v_prev, _UP_G)])
+        accel = np.array(
+            [(a - b) / period + g for a, b, g in zip(self._v, self._v_prev, _UP_G, strict=True)]
+        )
         gyro = r.T @ w
         acc = r.T @ accel
         if cfg.gyro_bias != (0.0, 0.0, 0.0):
