@@ -532,7 +532,7 @@ class HumanoidWorld(PhysicsClient):
             cop=cop,
             support_polygon=polygon,
             foot_forces=forces,
-            torso_velocity=self._v,
+            torso_velocity=np.array(self._v),
             torso_angular_velocity=w,
         )
 
