@@ -19,7 +19,7 @@ import yaml
 from fuzzypi_common.paths import resolve_path  # the one rule for path parameters
 
 # libyaml's parser where PyYAML has it (the same documents, a tenth of the time: every batch run
-# reads three nodes' files), else PyYAML's own.
+# reads its nodes' parameter files again), else PyYAML's own.
 _LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
 
 
