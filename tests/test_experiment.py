@@ -54,6 +54,7 @@ def test_every_run_is_recorded_with_no_message_lost(short_experiment):
                 '/imu/torso',
                 '/torso/angular_momentum',
                 '/torso/pose',
+                '/torso/twist',
                 '/ee/pose',
                 '/ee/target',
                 '/fuzzy_pi/cmd_vel',
