@@ -3,8 +3,8 @@
 # of any gain is the torso-momentum input's? And, beyond the paper, what does cancelling the
 # torso's motion at the hand in the IK give? Read by fuzzypi_experiments.study (its docstring has
 # the method); results in results/study/default/. 8 families x 16 trials x 14 s of training
-# runs, then 10 controllers x 3 test scenarios x 5 seeds: ~2800 s of sim time at ~0.42 s of one
-# core per sim second (measured), ~20 min of CPU.
+# runs, then 10 controllers x 3 test scenarios x 5 seeds: 406 runs, measured from scratch at
+# 9 min 37 s of wall time (18 min 42 s of CPU) on a quiet 2-core machine.
 name: default
 description: >
   Eight controller families (PI, Fuzzy-PI and the error-only Fuzzy-PI, each without and with
