@@ -34,6 +34,7 @@ from fuzzypi_sim.state import Plant, WorldState
 
 COMMAND_TOPIC = '/arm_controller/commands'
 EXIT_BAD_CONFIG = 2  # exit code of a driver that cannot start on its configuration
+FLUSH_TIMEOUT = 5.0  # s: for the last states to reach every reliable subscriber at the end
 START_ERRORS = (SimError, ParameterException, ValueError, TypeError)
 
 
@@ -165,6 +166,10 @@ def run(name: str, make_plant: Callable[[Node], Plant], args: list[str] | None =
         executor.add_node(node)
         while rclpy.ok() and node.exit_code is None:
             executor.spin_once(timeout_sec=0.1)
+        if node.exit_code is not None and not node.topics.wait_for_all_acked(FLUSH_TIMEOUT):
+            node.get_logger().warning(
+                f'not every subscriber acknowledged the last states within {FLUSH_TIMEOUT} s'
+            )
         return node.exit_code or 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0

@@ -11,6 +11,7 @@ the top-level README's driver contract. :class:`StateTopics` publishes a step's 
 
 from __future__ import annotations
 
+import time
 from typing import NamedTuple
 
 from builtin_interfaces.msg import Time
@@ -25,7 +26,9 @@ from geometry_msgs.msg import (
     TwistStamped,
     Vector3Stamped,
 )
+from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.publisher import Publisher
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
@@ -151,6 +154,17 @@ class StateTopics:
         # The balance read-out (centre of pressure, support polygon) of a plant that has one.
         self.cop = contract_publisher(node, PointStamped, '/support/cop')
         self.polygon = contract_publisher(node, PolygonStamped, '/support/polygon')
+
+    def wait_for_all_acked(self, timeout_s: float) -> bool:
+        """Wait (at most ``timeout_s`` in all) until every reliable subscriber has every message:
+        a driver that exits right after its last step takes unacknowledged samples with it, and
+        a recorder on a busy machine may not have the last state yet."""
+        deadline = time.monotonic() + timeout_s
+        publishers = [p for p in vars(self).values() if isinstance(p, Publisher)]
+        return all(
+            p.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic())))
+            for p in publishers
+        )
 
     def publish(self, stamp_ns: int, state: WorldState) -> None:
         m = state_messages(state, stamp_ns, self.world_frame, self.base_link)
