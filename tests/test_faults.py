@@ -170,10 +170,14 @@ def test_a_restarted_controller_takes_over_without_a_jump_beyond_the_acceleratio
     assert len(q) >= 400  # (the listener may have matched after the first few steps)
     steps = np.abs(np.diff(q, axis=0)) / 0.004
     assert np.all(steps <= limits * (1 + 1e-9)), steps.max(axis=0)
-    restarts = [  # the second controller started its reach over, at a later step
-        s for s in listener.states if s.trajectory_time == 0.0 and s.header.stamp.sec > 0
-    ]
-    assert restarts
+    # The second controller started its reach over: its trajectory's clock runs from where it
+    # took over, behind the sim's (the first controller's ran with it). Not its first state
+    # only: the listener may match the new publisher after that one (seen under load).
+    restarted = [
+        s for s in listener.states
+        if s.header.stamp.sec + s.header.stamp.nanosec * 1e-9 - s.trajectory_time > 0.5
+    ]  # fmt: skip
+    assert restarted, [(s.header.stamp.sec, s.trajectory_time) for s in listener.states[-5:]]
 
 
 def test_a_killed_ik_node_in_realtime_stops_the_arm_and_a_new_one_takes_over_smoothly():
