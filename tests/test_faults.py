@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import pytest
 from fuzzypi_msgs.msg import FuzzyPIState
 from graph import CONFIG, BackgroundNode, NodeProcess, wait_until
@@ -215,7 +217,17 @@ def test_a_killed_ik_node_in_realtime_stops_the_arm_and_a_new_one_takes_over_smo
             wait_until(lambda: len(joints) > seen + 50, 30.0, 'states after the watchdog')
             arm = [joints[-1].name.index(j) for j in ('r_shoulder_pitch', 'r_elbow_pitch')]
             resting = max(abs(joints[-1].velocity[i]) for i in arm)
-            resumed_at = len(listener.commands)  # the dead node's last commands are all in
+            # The dead node's last commands may still be on their way to a loaded listener:
+            # once none has come for 1 s, they are all in (nobody else publishes commands).
+            count = [len(listener.commands), time.monotonic()]
+
+            def drained() -> bool:
+                if len(listener.commands) != count[0]:
+                    count[:] = [len(listener.commands), time.monotonic()]
+                return time.monotonic() - count[1] > 1.0
+
+            wait_until(drained, 30.0, "the dead ik_node's last commands")
+            resumed_at = len(listener.commands)
             with NodeProcess('fuzzypi_control', 'ik_node', ik_args) as second:
                 wait_until(
                     lambda: len(listener.commands) > resumed_at + 100, 90.0, 'the new ik_node'
