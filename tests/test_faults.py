@@ -144,7 +144,7 @@ def test_a_restarted_controller_takes_over_without_a_jump_beyond_the_acceleratio
 
     limits = np.array([5.0, 5.0, 5.0, 5.0, 10.0, 10.0, 10.0])
     ik_args = [*params('ik.yaml'), '-p', f'ik_node:arm_acceleration_limits:={limits.tolist()}']
-    sim_args = [*params('sim.yaml'), '-p', 'sim_node:stop_after:=2.0']
+    sim_args = [*params('sim.yaml'), '-p', 'sim_node:stop_after:=3.0']  # 2 s after the restart
     sim_args += ['-p', 'sim_node:payload_mass:=5.0']
     listener = Listener()
     controllers = [NodeProcess('fuzzypi_control', 'fuzzy_pi_node', params('fuzzy_pi.yaml'))]
@@ -179,7 +179,10 @@ def test_a_restarted_controller_takes_over_without_a_jump_beyond_the_acceleratio
         s for s in listener.states
         if s.header.stamp.sec + s.header.stamp.nanosec * 1e-9 - s.trajectory_time > 0.5
     ]  # fmt: skip
-    assert restarted, [(s.header.stamp.sec, s.trajectory_time) for s in listener.states[-5:]]
+    assert restarted, [
+        (s.header.stamp.sec + s.header.stamp.nanosec * 1e-9, s.trajectory_time)
+        for s in listener.states[::40]
+    ]
 
 
 def test_a_killed_ik_node_in_realtime_stops_the_arm_and_a_new_one_takes_over_smoothly():
