@@ -36,6 +36,7 @@ class Configuration:
     composed: bool  # ik_node + fuzzy_pi_node as `arm_controllers` (one process), else two
     recorder: str  # 'all': config/bag.yaml's topics; 'commands': RECORD_COMMANDS; '': none
     executor: str = 'single'  # FUZZYPI_EXECUTOR of the controller process(es)
+    recorder_niceness: int = 0  # > 0: the recorder yields the CPU to the control chain
 
 
 # What scripts/run_experiment.sh --realtime records: enough to check the figures from the bag's
@@ -51,6 +52,10 @@ CONFIGURATIONS = (
     Configuration(
         'arm_controllers, EventsExecutor, recorder of the commands', True, 'commands', 'events'
     ),
+    Configuration(
+        'arm_controllers, EventsExecutor, recorder of the commands at nice 10',
+        True, 'commands', 'events', recorder_niceness=10,
+    ),  # fmt: skip
 )
 
 
@@ -72,7 +77,8 @@ def _run(conf: Configuration, say=print) -> dict:
             )
             graph.start('recorder', 'fuzzypi_bag', 'bag_record', [
                 '--ros-args', '--params-file', str(config / 'bag.yaml'),
-                '-p', f'bag_record:output:={work / "bag"}', *topics])  # fmt: skip
+                '-p', f'bag_record:output:={work / "bag"}', *topics],
+                niceness=conf.recorder_niceness)  # fmt: skip
         ik = ['--params-file', str(config / 'ik.yaml'), '-p', 'ik_node:cmd_timeout:=0.1']
         fuzzy = ['--params-file', str(config / 'fuzzy_pi.yaml')]
         if conf.composed:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
 import pytest
 from fuzzypi_msgs.msg import FuzzyPIState
 from graph import CONFIG, BackgroundNode, NodeProcess, wait_until
@@ -28,17 +29,34 @@ class Listener(BackgroundNode):
     def __init__(self) -> None:
         super().__init__('fault_listener')
         self.commands: list[list[float]] = []
+        self.sequence: list[int] = []  # each command's number in its publisher's stream (from 1)
         self.states: list[FuzzyPIState] = []
         self.node.create_subscription(
-            Float64MultiArray, '/arm_controller/commands',
-            lambda m: self.commands.append(list(m.data)), QOS,
-        )  # fmt: skip
+            Float64MultiArray, '/arm_controller/commands', self._on_command, QOS
+        )
         self.node.create_subscription(FuzzyPIState, '/fuzzy_pi/state', self.states.append, QOS)
         self.start()
+
+    def _on_command(self, msg: Float64MultiArray, info: dict) -> None:
+        self.commands.append(list(msg.data))
+        self.sequence.append(info['publication_sequence_number'])
 
     def sees(self, *topics: str) -> bool:
         """Whether the graph shows a publisher on each of ``topics`` to this listener."""
         return all(self.node.count_publishers(t) >= 1 for t in topics)
+
+
+def accelerations(commands, sequence) -> tuple[np.ndarray, int]:
+    """|change of velocity| / control period between each command and the one its publisher
+    sent before it (rad/s^2, one row per such pair), and how many commands the listener missed
+    (a loaded listener may: a reliable keep-last writer overwrites what it did not take). A
+    command numbered 1 opens its publisher's stream: its change is from rest."""
+    q, n = np.asarray(commands, dtype=float), np.asarray(sequence)
+    rows = [np.abs(q[0]) if n[0] == 1 else None]
+    rows += [np.abs(q[i + 1] - q[i]) for i in range(len(q) - 1) if n[i + 1] == n[i] + 1]
+    rows += [np.abs(q[i + 1]) for i in range(len(q) - 1) if n[i + 1] == 1]
+    missed = sum(int(n[i + 1] - n[i] - 1) for i in range(len(q) - 1) if n[i + 1] > n[i] + 1)
+    return np.array([r for r in rows if r is not None]) / 0.004, missed
 
 
 def run_sim(payload: float = 5.0) -> int:
@@ -140,7 +158,6 @@ def test_a_restarted_controller_takes_over_without_a_jump_beyond_the_acceleratio
     """fuzzy_pi_node stopped mid-reach and started again: the lockstep sim waits (and resends),
     the new controller starts the reach over from where the hand is, and the IK's acceleration
     limits ramp the joint commands across the switch."""
-    import numpy as np
 
     limits = np.array([5.0, 5.0, 5.0, 5.0, 10.0, 10.0, 10.0])
     ik_args = [*params('ik.yaml'), '-p', f'ik_node:arm_acceleration_limits:={limits.tolist()}']
@@ -168,9 +185,9 @@ def test_a_restarted_controller_takes_over_without_a_jump_beyond_the_acceleratio
         for controller in controllers:
             controller.stop()
         listener.close()
-    q = np.array(listener.commands)
-    assert len(q) >= 400  # (the listener may have matched after the first few steps)
-    steps = np.abs(np.diff(q, axis=0)) / 0.004
+    assert len(listener.commands) >= 400  # (the listener may have matched after a few steps)
+    steps, missed = accelerations(listener.commands, listener.sequence)
+    assert len(steps) >= 350 and missed < 50, (len(steps), missed)
     assert np.all(steps <= limits * (1 + 1e-9)), steps.max(axis=0)
     # The second controller started its reach over: its trajectory's clock runs from where it
     # took over, behind the sim's (the first controller's ran with it). Not its first state
@@ -191,7 +208,6 @@ def test_a_killed_ik_node_in_realtime_stops_the_arm_and_a_new_one_takes_over_smo
     within the acceleration limits (no jump)."""
     import signal
 
-    import numpy as np
     from sensor_msgs.msg import JointState
 
     limits = np.array([5.0, 5.0, 5.0, 5.0, 10.0, 10.0, 10.0])
@@ -240,6 +256,7 @@ def test_a_killed_ik_node_in_realtime_stops_the_arm_and_a_new_one_takes_over_smo
         listener.close()
     assert resting < 0.02, resting  # the arm came to rest without its IK
     assert killed_at <= resumed_at
-    after = np.array(listener.commands[resumed_at:])
-    steps = np.abs(np.diff(np.vstack([np.zeros(7), after]), axis=0)) / 0.004
+    assert listener.sequence[resumed_at] == 1, listener.sequence[resumed_at:][:5]  # the new one's
+    steps, missed = accelerations(listener.commands[resumed_at:], listener.sequence[resumed_at:])
+    assert len(steps) >= 90 and missed < 20, (len(steps), missed)
     assert np.all(steps <= limits * (1 + 1e-9)), steps.max(axis=0)  # from rest, ramped

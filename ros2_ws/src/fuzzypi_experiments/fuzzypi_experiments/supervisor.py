@@ -151,6 +151,7 @@ class NodeProcess:
         cwd: str | os.PathLike[str] | None = None,
         run_node: str | os.PathLike[str] | None = None,
         stop_timeout: float = STOP_TIMEOUT,
+        niceness: int = 0,
     ) -> None:
         self.name = name or executable
         self.package = package
@@ -173,6 +174,7 @@ class NodeProcess:
                     env=_environment(env),
                     cwd=cwd,
                     start_new_session=True,  # its own session and process group
+                    preexec_fn=(lambda: os.nice(niceness)) if niceness else None,
                 )
         except OSError as exc:
             raise SupervisorError(f'cannot start {self.name} ({" ".join(command)}): {exc}') from exc
@@ -299,8 +301,10 @@ class Graph:
         args: Sequence[str] = (),
         *,
         env: Mapping[str, str | None] | None = None,
+        niceness: int = 0,
     ) -> NodeProcess:
-        """Start node ``name``: ``run_node.sh package executable args``, log ``<name>.log``."""
+        """Start node ``name``: ``run_node.sh package executable args``, log ``<name>.log``;
+        ``niceness`` > 0: a lower CPU priority than the graph's (a best-effort process)."""
         if name in self.nodes:
             raise SupervisorError(f'a node named {name!r} is already in this graph')
         node = NodeProcess(
@@ -313,6 +317,7 @@ class Graph:
             cwd=self.cwd,
             run_node=self.run_node,
             stop_timeout=self.stop_timeout,
+            niceness=niceness,
         )
         self.nodes[name] = node
         return node
