@@ -257,23 +257,25 @@ def separate_graph(sim: str, ik: str, ctl: str, rec: str | None) -> list:
     ]
 
 
-def arm_controllers_graph(executor: str) -> list:
+def arm_controllers_graph(executor: str, realtime: bool = False) -> list:
     """The controller side in one process (``arm_controllers``), the sim and the recorder apart:
-    scripts/run_experiment.sh --realtime's processes, here in lockstep."""
+    scripts/run_experiment.sh --realtime's processes, here in lockstep; ``realtime``: with its
+    scheduling too (config/realtime.yaml: SCHED_FIFO, idle CPUs polling)."""
+    scheduling = ['--params-file', 'config/realtime.yaml'] if realtime else []
     return [
         _recorder('single'),
         (
             'arm_controllers',
             'fuzzypi_control',
             'arm_controllers',
-            _params('ik', 'fuzzy_pi') + CONTROLLER_OVERRIDE,
+            _params('ik', 'fuzzy_pi') + CONTROLLER_OVERRIDE + scheduling,
             executor,
         ),
         (
             'sim_node',
             'fuzzypi_sim',
             'sim_node',
-            _params('sim') + SIM_OVERRIDES + WITH_RECORDER,
+            _params('sim') + SIM_OVERRIDES + WITH_RECORDER + scheduling,
             'single',
         ),
     ]
@@ -325,6 +327,11 @@ def run() -> list[BenchResult]:
             'arm_controllers_events',
             'arm_controllers (ik+fuzzy), events',
             arm_controllers_graph('events'),
+        ),
+        (
+            'arm_controllers_events_fifo',
+            'arm_controllers (ik+fuzzy), events, config/realtime.yaml',
+            arm_controllers_graph('events', realtime=True),
         ),
         ('composed', 'composed sim+ik+fuzzy, single', composed_graph('single')),
         ('composed_events', 'composed sim+ik+fuzzy, events', composed_graph('events')),
@@ -401,6 +408,11 @@ def run() -> list[BenchResult]:
             'arm_controllers_events',
             'graph lockstep, ik+fuzzy in 1 process (arm_controllers), events',
             '; sim_node and bag_record their own processes, on SingleThreadedExecutor',
+        ),
+        rate_row(
+            'arm_controllers_events_fifo',
+            'graph lockstep, arm_controllers, events, config/realtime.yaml',
+            '; sim_node and arm_controllers SCHED_FIFO 50, memory locked, idle CPUs polling',
         ),
         rate_row('composed', 'graph lockstep, sim+ik+fuzzy in 1 process, single'),
         rate_row('composed_events', 'graph lockstep, sim+ik+fuzzy in 1 process, events'),

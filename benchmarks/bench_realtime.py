@@ -37,6 +37,7 @@ class Configuration:
     recorder: str  # 'all': config/bag.yaml's topics; 'commands': RECORD_COMMANDS; '': none
     executor: str = 'single'  # FUZZYPI_EXECUTOR of the controller process(es)
     recorder_niceness: int = 0  # > 0: the recorder yields the CPU to the control chain
+    fifo: bool = False  # config/realtime.yaml: the sim and the controllers SCHED_FIFO
 
 
 # What scripts/run_experiment.sh --realtime records: enough to check the figures from the bag's
@@ -54,7 +55,25 @@ CONFIGURATIONS = (
     ),
     Configuration(
         'arm_controllers, EventsExecutor, recorder of the commands at nice 10',
-        True, 'commands', 'events', recorder_niceness=10,
+        True,
+        'commands',
+        'events',
+        recorder_niceness=10,
+    ),  # fmt: skip
+    Configuration(
+        'arm_controllers, EventsExecutor, SCHED_FIFO, full recorder',
+        True,
+        'all',
+        'events',
+        fifo=True,
+    ),  # fmt: skip
+    Configuration(
+        'arm_controllers, EventsExecutor, SCHED_FIFO, recorder of the commands '
+        '(run_experiment --realtime)',
+        True,
+        'commands',
+        'events',
+        fifo=True,
     ),  # fmt: skip
 )
 
@@ -64,6 +83,8 @@ def _run(conf: Configuration, say=print) -> dict:
 
     config = ROOT / 'config'
     robot = ['--params-file', str(config / 'robot.yaml')]
+    if conf.fifo:
+        robot += ['--params-file', str(config / 'realtime.yaml')]
     work = Path(tempfile.mkdtemp(prefix='bench_realtime-'))
     env = {'ROS_DOMAIN_ID': str(domain_id('bench', os.getpid() + CONFIGURATIONS.index(conf)))}
     controllers_env = {'FUZZYPI_EXECUTOR': conf.executor}

@@ -346,6 +346,30 @@ def test_realtime_watchdog_zeroes_the_arm_when_commands_stop():
     assert 'rejected arm command: non-finite' in log
 
 
+def fifo_threads(pid: int) -> tuple[int, int]:
+    """(threads of process ``pid`` that run SCHED_FIFO, all its threads), from /proc."""
+    policies = []
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        with open(f'/proc/{pid}/task/{tid}/stat') as f:
+            stat = f.read()
+        policies.append(int(stat[stat.rindex(')') + 2 :].split()[38]))  # field 41: policy
+    return sum(p == os.SCHED_FIFO for p in policies), len(policies)
+
+
+def test_a_realtime_driver_with_a_thread_priority_runs_every_thread_sched_fifo():
+    args = driver_args(mode='realtime', thread_priority=10, command_timeout=0.0)
+    with Peer() as peer, NodeProcess('fuzzypi_sim', 'sim_node', args) as node:
+        peer.spin_until(lambda: len(peer.joint_states) > 20, 30.0, 'realtime states')
+        fifo, threads = fifo_threads(node.pid)
+        log = node.output()
+    if 'SCHED_FIFO priority 10 refused' in log:  # a machine that does not allow it: said so
+        assert 'realtime: SCHED_OTHER 0' in log and fifo == 0, log
+    else:
+        assert 'realtime: SCHED_FIFO 10' in log, log
+        assert fifo == threads > 3, (fifo, threads)  # the executor's and the middleware's
+        assert ' 0 MB locked' not in log, log
+
+
 def test_negative_watchdog_timeout_is_refused_at_start():
     with NodeProcess(
         'fuzzypi_sim', 'sim_node', driver_args(mode='realtime', command_timeout=-1.0)
@@ -375,6 +399,7 @@ def test_a_fall_is_reported_on_diagnostics_and_ends_the_run_with_an_error_code()
         (('urdf_path', 'urdf/missing.urdf'), 'cannot read URDF'),
         (('stop_after', '.nan'), 'stop_after must be >= 0'),
         (('hold_gains.knee_pitch', '[3000.0]'), 'hold_gains.knee_pitch (kp, kd) must be 2'),
+        (('thread_priority', '100'), 'thread_priority: at most 99'),
     ],
 )
 def test_bad_parameters_stop_the_node_with_a_clear_error(override, cause):

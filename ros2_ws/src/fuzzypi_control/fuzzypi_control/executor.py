@@ -17,6 +17,7 @@ import os
 from collections.abc import Callable, Sequence
 
 import rclpy
+from fuzzypi_common.realtime import configure_process_of
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
@@ -79,6 +80,7 @@ def run_node(
         executor = make_executor()
         built = factory()
         nodes = [built] if isinstance(built, Node) else list(built)
+        configure_process_of(nodes, ConfigError)
         spin(nodes, executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -24,6 +24,7 @@ from collections.abc import Callable
 
 from fuzzypi_common.parameters import RobotParameters
 from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
+from fuzzypi_common.realtime import ProcessParameters
 from fuzzypi_common.stamps import header_ns
 from fuzzypi_msgs.msg import FuzzyPIState
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped, Vector3Stamped
@@ -48,8 +49,10 @@ from fuzzypi_control.node_parameters import (
     validate_changes,
 )
 
-SCHEMAS = (RobotParameters, FuzzyPIParameters)
-START_ONLY = start_only(FuzzyPIParameters, always=RobotParameters.__dataclass_fields__)
+SCHEMAS = (RobotParameters, FuzzyPIParameters, ProcessParameters)
+START_ONLY = start_only(
+    FuzzyPIParameters, ProcessParameters, always=RobotParameters.__dataclass_fields__
+)
 
 
 class FuzzyPINode(Node):

@@ -22,6 +22,7 @@ from collections.abc import Callable
 
 from fuzzypi_common.parameters import RobotParameters, parse
 from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
+from fuzzypi_common.realtime import ProcessParameters
 from fuzzypi_common.stamps import header_ns
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from rclpy.clock import Clock, ClockType
@@ -41,8 +42,10 @@ from fuzzypi_control.node_parameters import (
     validate_changes,
 )
 
-SCHEMAS = (RobotParameters, IKNodeParameters, IKConfig)
-START_ONLY = start_only(IKNodeParameters, always=RobotParameters.__dataclass_fields__)
+SCHEMAS = (RobotParameters, IKNodeParameters, IKConfig, ProcessParameters)
+START_ONLY = start_only(
+    IKNodeParameters, ProcessParameters, always=RobotParameters.__dataclass_fields__
+)
 
 
 class IKNode(Node):

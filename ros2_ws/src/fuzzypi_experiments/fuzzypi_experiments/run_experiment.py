@@ -93,6 +93,7 @@ SCENE_FILES = ('config/robot.yaml', 'config/sim.yaml', 'config/foxglove.yaml')
 # --realtime: the configuration measured to keep up best (benchmarks/bench_realtime.py).
 REALTIME_TOPICS = ('/joint_states', '/arm_controller/commands')
 REALTIME_EXECUTOR = 'events'
+REALTIME_PARAMS = 'config/realtime.yaml'  # the sim's and the controllers' scheduling
 REALTIME_CMD_TIMEOUT = 0.1  # s: ik_node ramps the arm to rest when the controller goes quiet
 # wall s for the controllers to discover the robot's topics before it ticks (a real robot is
 # enabled once its controllers are up; realtime ticks do not wait for anybody)
@@ -198,8 +199,13 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
     sim += ['-p', f'sim_node:lockstep_min_subscribers:={3 if experiment.view else 2}']
     ik = ['--ros-args', '--params-file', 'config/robot.yaml', '--params-file', 'config/ik.yaml']
     if experiment.realtime:
-        sim += ['-p', 'sim_node:mode:=realtime']
-        ik += ['-p', f'ik_node:cmd_timeout:={REALTIME_CMD_TIMEOUT}']
+        sim += ['--params-file', REALTIME_PARAMS, '-p', 'sim_node:mode:=realtime']
+        ik += [
+            '--params-file',
+            REALTIME_PARAMS,
+            '-p',
+            f'ik_node:cmd_timeout:={REALTIME_CMD_TIMEOUT}',
+        ]
         both = [*ik, *controller[1:]]  # one --ros-args: each node takes its own sections
         nodes = [
             (RECORDER, 'fuzzypi_bag', 'bag_record', recorder),

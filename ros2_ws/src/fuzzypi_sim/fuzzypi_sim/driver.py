@@ -17,7 +17,9 @@ from collections.abc import Callable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from fuzzypi_common.parameters import declare
 from fuzzypi_common.qos import QosWatch, contract_subscription
+from fuzzypi_common.realtime import ProcessParameters, configure_process_of
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -27,7 +29,7 @@ from std_srvs.srv import Trigger
 
 from fuzzypi_sim.commands import CommandCounters
 from fuzzypi_sim.driver_core import DriverCore, DriverParams, DriverStatus
-from fuzzypi_sim.errors import SimError
+from fuzzypi_sim.errors import SimConfigError, SimError
 from fuzzypi_sim.messages import MOMENTUM, StateTopics, diagnostics_message
 from fuzzypi_sim.parameters import declare_driver_params
 from fuzzypi_sim.state import Plant, WorldState
@@ -49,6 +51,7 @@ class DriverNode(Node):
             self.get_logger().warning('use_sim_time is true; a driver runs on wall time, ignoring')
             self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, False)])
         params = declare_driver_params(self)
+        declare(self, ProcessParameters)  # applied by run() once the node is built
         self.plant = make_plant(self)
         self.get_logger().info(str(self.plant))
         self.core = DriverCore(params, self.plant, self, self.get_logger())
@@ -158,6 +161,7 @@ def run(name: str, make_plant: Callable[[Node], Plant], args: list[str] | None =
     try:
         try:
             node = DriverNode(name, make_plant)
+            configure_process_of([node], SimConfigError)
         except START_ERRORS as err:
             # A bad parameter (value, type, URDF): say which, exit non-zero, no traceback.
             rclpy.logging.get_logger(name).fatal(f'cannot start: {err}')

@@ -1,0 +1,141 @@
+"""Realtime scheduling of a control process (no rclpy): what ros2_control's controller_manager
+does for its update thread (its ``thread_priority`` parameter; realtime_tools'
+``configure_sched_fifo`` and ``lock_memory``), here for a whole Python process, since its
+executor thread and the middleware's threads are all on the path from a state to its command.
+
+Python adds a stall of its own: a full garbage collection walks every object the process made
+at start (the URDF, the model, numpy arrays), milliseconds on this machine; ``gc.freeze`` moves
+those out of its way. And an idle CPU takes time to wake: on this virtual machine (cpuidle driver
+haltpoll) a halted vCPU woke late often enough to make 1.2-1.4 % of the ticks stale; a CPU
+wake-up latency request (PM QoS, ``/dev/cpu_dma_latency``, as cyclictest makes) keeps idle CPUs
+polling while the process runs: 0.2-0.3 % (benchmarks/bench_realtime.py). Its price: the
+machine's idle CPUs spin instead of sleeping for as long as the process holds the request.
+
+Off by default (``thread_priority: 0``): a SCHED_FIFO process preempts every ordinary one, which
+a lockstep run on a shared machine does not need. ``run_experiment --realtime`` turns it on for
+the sim and the controllers; on a real robot set it in the driver's and controllers' YAML
+(Linux: root, CAP_SYS_NICE or an ``rtprio`` limit; otherwise the process warns and runs on with
+the default scheduler, as ros2_control does).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import gc
+import os
+import struct
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+from typing import Any
+
+from fuzzypi_common.parameters import param, parse
+
+PRIORITY_MAX = 99  # SCHED_FIFO's range on Linux: 1-99
+_MCL_CURRENT, _MCL_FUTURE = 1, 2  # <sys/mman.h>
+CPU_LATENCY_DEVICE = '/dev/cpu_dma_latency'
+
+
+@dataclass(frozen=True)
+class ProcessParameters:
+    """How a control process is scheduled: declared by the driver and the controller nodes; a
+    process of several nodes takes the highest value."""
+
+    thread_priority: int = param(
+        0,
+        'SCHED_FIFO priority of every thread of this process [1-99], memory locked; '
+        '0 = the default scheduler',
+        minimum=0,
+        read_only=True,
+    )
+
+    cpu_wakeup_latency: int = param(
+        -1,
+        'the longest wake-up latency of an idle CPU this process asks the kernel for while it '
+        'runs (PM QoS, /dev/cpu_dma_latency) [us]; 0 keeps idle CPUs polling; -1 = no request',
+        minimum=-1,
+        read_only=True,
+    )
+
+    def __post_init__(self) -> None:
+        if self.thread_priority > PRIORITY_MAX:
+            raise ValueError(
+                f'thread_priority: at most {PRIORITY_MAX} (SCHED_FIFO), got {self.thread_priority}'
+            )
+
+
+def configure_realtime(priority: int, cpu_wakeup_latency: int = -1) -> list[str]:
+    """SCHED_FIFO at ``priority`` for every thread of this process (threads started later
+    inherit it), its memory locked against page faults, the objects made so far frozen out of
+    the garbage collector's way; ``cpu_wakeup_latency`` >= 0: that PM QoS request [us], held
+    until the process ends. Returns what could not be done, one message each (the process then
+    runs on as it was); nothing at all for ``priority`` 0 and no latency request."""
+    if not 0 <= priority <= PRIORITY_MAX:
+        raise ValueError(f'thread_priority: expected 0-{PRIORITY_MAX}, got {priority}')
+    problems = [] if cpu_wakeup_latency < 0 else _request_wakeup_latency(cpu_wakeup_latency)
+    if priority == 0:
+        return problems
+    try:
+        for tid in sorted(int(t) for t in os.listdir('/proc/self/task')):
+            try:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+            except ProcessLookupError:
+                continue  # a thread that ended meanwhile
+    except (PermissionError, OSError) as exc:
+        problems.append(
+            f'SCHED_FIFO priority {priority} refused ({exc.strerror or exc}): needs root, '
+            f'CAP_SYS_NICE or an rtprio limit; running with the default scheduler'
+        )
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.mlockall(_MCL_CURRENT | _MCL_FUTURE) != 0:
+        errno = ctypes.get_errno()
+        problems.append(f'memory not locked (mlockall: {os.strerror(errno)})')
+    gc.collect()
+    gc.freeze()
+    return problems
+
+
+_held_requests: list[int] = []  # open /dev/cpu_dma_latency descriptors: the request lasts with them
+
+
+def _request_wakeup_latency(microseconds: int) -> list[str]:
+    try:
+        fd = os.open(CPU_LATENCY_DEVICE, os.O_WRONLY)
+        os.write(fd, struct.pack('i', microseconds))
+    except OSError as exc:
+        return [f'no CPU wake-up latency request ({CPU_LATENCY_DEVICE}: {exc.strerror or exc})']
+    _held_requests.append(fd)
+    return []
+
+
+def scheduling() -> str:
+    """This thread's policy and priority and the memory locked, as the kernel reports them, for
+    a log line: e.g. ``SCHED_FIFO 50, 612 MB locked``."""
+    policy = os.sched_getscheduler(0)
+    name = {os.SCHED_FIFO: 'SCHED_FIFO', os.SCHED_RR: 'SCHED_RR'}.get(policy, 'SCHED_OTHER')
+    with open('/proc/self/status') as status:
+        locked_kb = next((int(ln.split()[1]) for ln in status if ln.startswith('VmLck:')), 0)
+    return f'{name} {os.sched_getparam(0).sched_priority}, {locked_kb // 1024} MB locked'
+
+
+def configure_process_of(nodes: Sequence[Any], error: type[Exception]) -> None:
+    """Schedule this process by the ``ProcessParameters`` that ``nodes`` (rclpy nodes that
+    declared them) were given, the highest of each; logged through the first node. A bad value
+    raises ``error`` naming the key."""
+    given = [
+        parse(ProcessParameters, {k: node.get_parameter(k).value for k in FIELDS}, error)
+        for node in nodes
+        if all(node.has_parameter(k) for k in FIELDS)
+    ]
+    priority = max((p.thread_priority for p in given), default=0)
+    latency = [p.cpu_wakeup_latency for p in given if p.cpu_wakeup_latency >= 0]
+    if priority == 0 and not latency:
+        return
+    logger = nodes[0].get_logger()
+    problems = configure_realtime(priority, min(latency, default=-1))
+    for problem in problems:
+        logger.warning(problem)
+    wakeup = f', CPU wake-up latency <= {min(latency)} us' if latency else ''
+    logger.info(f'realtime: {scheduling()}{wakeup}')
+
+
+FIELDS = tuple(f.name for f in fields(ProcessParameters))

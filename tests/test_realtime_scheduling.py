@@ -1,0 +1,72 @@
+"""fuzzypi_common.realtime: SCHED_FIFO for every thread, memory locked, clear refusals.
+
+Each case runs in a child process, so that the test process keeps its own scheduling.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+from fuzzypi_common.parameters import parse
+from fuzzypi_common.realtime import ProcessParameters, configure_realtime
+
+CHILD = textwrap.dedent(
+    """
+    import json, os, threading
+    from fuzzypi_common.realtime import configure_realtime, scheduling
+    ready, stop = threading.Event(), threading.Event()
+    def worker():
+        ready.set()
+        stop.wait()
+    before = threading.Thread(target=worker)  # a thread that exists before the call
+    before.start()
+    ready.wait()
+    problems = configure_realtime(PRIORITY)
+    after = threading.Thread(target=stop.wait)  # one started after it: inherits the policy
+    after.start()
+    tids = sorted(int(t) for t in os.listdir('/proc/self/task'))
+    policies = [os.sched_getscheduler(t) for t in tids]
+    stop.set()
+    print(json.dumps({'problems': problems, 'policies': policies, 'log': scheduling(),
+                      'fifo': os.SCHED_FIFO}))
+    """
+)
+
+
+def run_child(priority: int) -> dict:
+    out = subprocess.run(
+        [sys.executable, '-c', CHILD.replace('PRIORITY', str(priority))],
+        capture_output=True, text=True, timeout=60, env=os.environ.copy(), check=True,
+    )  # fmt: skip
+    return json.loads(out.stdout)
+
+
+def test_every_thread_runs_sched_fifo_at_the_priority_or_the_refusal_says_why():
+    child = run_child(7)
+    if child['problems'] and 'SCHED_FIFO priority 7 refused' in child['problems'][0]:
+        assert child['fifo'] not in child['policies']  # nothing half-done
+        assert child['log'].startswith('SCHED_OTHER 0')
+        return
+    assert child['problems'] == []
+    assert len(child['policies']) == 3 and set(child['policies']) == {child['fifo']}
+    assert child['log'].startswith('SCHED_FIFO 7, ') and not child['log'].endswith(' 0 MB locked')
+
+
+def test_priority_zero_leaves_the_process_as_it_is():
+    child = run_child(0)
+    assert child['problems'] == [] and child['fifo'] not in child['policies']
+    assert child['log'] == 'SCHED_OTHER 0, 0 MB locked'
+
+
+@pytest.mark.parametrize(('value', 'cause'), [(100, 'at most 99'), (-1, '>= 0')])
+def test_a_priority_outside_sched_fifo_range_is_refused_by_key(value, cause):
+    with pytest.raises(ValueError, match='thread_priority') as refused:
+        parse(ProcessParameters, {'thread_priority': value}, ValueError)
+    assert cause in str(refused.value)
+    with pytest.raises(ValueError, match='thread_priority'):
+        configure_realtime(value)
