@@ -6,10 +6,11 @@ executor thread and the middleware's threads are all on the path from a state to
 Python adds a stall of its own: a full garbage collection walks every object the process made
 at start (the URDF, the model, numpy arrays), milliseconds on this machine; ``gc.freeze`` moves
 those out of its way. And an idle CPU takes time to wake: on this virtual machine (cpuidle driver
-haltpoll) a halted vCPU woke late often enough to make 1.2-1.4 % of the ticks stale; a CPU
-wake-up latency request (PM QoS, ``/dev/cpu_dma_latency``, as cyclictest makes) keeps idle CPUs
-polling while the process runs: 0.2-0.3 % (benchmarks/bench_realtime.py). Its price: the
-machine's idle CPUs spin instead of sleeping for as long as the process holds the request.
+haltpoll) a halted vCPU woke late often enough that 0.5-1.4 % of the states were not answered
+before the next tick; a CPU wake-up latency request (PM QoS, ``/dev/cpu_dma_latency``, as
+cyclictest makes) keeps idle CPUs polling while the process runs: 0.2-0.5 %
+(benchmarks/bench_realtime.py). Its price: the machine's idle CPUs spin instead of sleeping for
+as long as the process holds the request.
 
 Off by default (``thread_priority: 0``): a SCHED_FIFO process preempts every ordinary one, which
 a lockstep run on a shared machine does not need. ``run_experiment --realtime`` turns it on for
