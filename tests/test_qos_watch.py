@@ -7,10 +7,12 @@ import time
 
 import pytest
 import rclpy
-from fuzzypi_common.qos import QOS_WATCH_PERIOD
+from fuzzypi_common.qos import CONTRACT_QOS, QOS_WATCH_PERIOD
 from geometry_msgs.msg import TwistStamped
 from graph import NodeProcess, wait_until
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
 pytestmark = pytest.mark.graph
 
@@ -22,6 +24,12 @@ def test_a_best_effort_command_publisher_is_named_by_the_ik_node():
     try:
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
         node.create_publisher(TwistStamped, '/fuzzy_pi/cmd_vel', qos)
+        # Peers whose QoS does match (the contract's, and rclpy's plain reliable default): none
+        # may be named. The graph reports their durations as infinite where ours are 0.
+        node.create_subscription(
+            Float64MultiArray, '/arm_controller/commands', lambda m: None, CONTRACT_QOS
+        )
+        node.create_publisher(JointState, '/joint_states', 10)
         args = [
             '--ros-args',
             '--params-file',
@@ -39,7 +47,8 @@ def test_a_best_effort_command_publisher_is_named_by_the_ik_node():
             assert '/best_effort_controller' in line and "'/fuzzy_pi/cmd_vel'" in line
             assert 'Best effort publisher and reliable subscription' in line
             time.sleep(2.5 * QOS_WATCH_PERIOD)  # more looks at the graph: nothing new to say
-            assert ik.output().count('incompatible QoS') == 1  # once per peer endpoint
+            assert node.count_subscribers('/arm_controller/commands') == 1
+            assert ik.output().count('incompatible QoS') == 1, ik.output()  # once, the bad one
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)

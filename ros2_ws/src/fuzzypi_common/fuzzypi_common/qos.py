@@ -22,6 +22,7 @@ graph) give the same warning.
 from __future__ import annotations
 
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Infinite
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import (
@@ -50,6 +51,10 @@ LATCHED_QOS = QoSProfile(
 NO_SUBSCRIPTION_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
 NO_PUBLISHER_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 QOS_WATCH_PERIOD = 1.0  # s of wall time between two looks at the graph
+QOS_FIELDS = (
+    'history', 'depth', 'reliability', 'durability', 'lifespan', 'deadline', 'liveliness',
+    'liveliness_lease_duration', 'avoid_ros_namespace_conventions',
+)  # fmt: skip
 
 
 class QosWatch:
@@ -76,13 +81,28 @@ class QosWatch:
         key = (topic, bytes(info.endpoint_gid))
         if key in self._warned or info.node_name == self._node.get_name():
             return
-        compatibility, reason = qos_check_compatible(offered, requested)
+        compatibility, reason = qos_check_compatible(as_reported(offered), as_reported(requested))
         if compatibility == QoSCompatibility.ERROR:
             self._warned.add(key)
             self._node.get_logger().warning(
                 f"{kind} of {info.node_namespace.rstrip('/')}/{info.node_name} on '{topic}' has an "
                 f'incompatible QoS: no messages pass between us ({reason})'
             )
+
+
+def as_reported(profile: QoSProfile) -> QoSProfile:
+    """``profile`` as the graph reports an endpoint's: a duration left at 0 (the middleware's
+    default) reads as infinite there. Compared as they are, our own profile (0) and a peer's
+    from the graph (infinite) would be 'incompatible' for every peer: 'Subscription has a
+    deadline, but publisher does not'."""
+    durations = ('deadline', 'lifespan', 'liveliness_lease_duration')
+    if all(getattr(profile, d).nanoseconds != 0 for d in durations):
+        return profile
+    copy = QoSProfile(**{k: getattr(profile, k) for k in QOS_FIELDS})
+    for d in durations:
+        if getattr(copy, d).nanoseconds == 0:
+            setattr(copy, d, Infinite)
+    return copy
 
 
 def contract_publisher(node: Node, msg_type, topic: str):
