@@ -216,12 +216,21 @@ def test_a_killed_ik_node_in_realtime_stops_the_arm_and_a_new_one_takes_over_smo
     ik_args += ['-p', 'ik_node:cmd_timeout:=0.1']
     sim_args = [*params('sim.yaml'), '-p', 'sim_node:mode:=realtime']
     sim_args += ['-p', 'sim_node:payload_mass:=5.0', '-p', 'sim_node:command_timeout:=0.1']
+    # As a robot's control processes run (config/realtime.yaml, no wake-up request). Once, beside
+    # a make demo, the new ik_node on the default scheduler gave no 100 commands in 90 s: a node
+    # that gets too little CPU to catch up with the 250 Hz states pairs nothing, as fuzzy_pi_node
+    # keeps 20 steps of momentum to pair its poses with (the likely cause; the failure message
+    # now carries the nodes' logs).
+    realtime = ['-p', 'thread_priority:=10']
+    ik_args += realtime
+    sim_args += realtime
+    controller_args = [*params('fuzzy_pi.yaml'), *realtime]
     listener = Listener()
     joints: list[JointState] = []
     listener.node.create_subscription(JointState, '/joint_states', joints.append, QOS)
     try:
         with (
-            NodeProcess('fuzzypi_control', 'fuzzy_pi_node', params('fuzzy_pi.yaml')),
+            NodeProcess('fuzzypi_control', 'fuzzy_pi_node', controller_args) as controller,
             NodeProcess('fuzzypi_sim', 'sim_node', sim_args) as sim,
         ):
             first = NodeProcess('fuzzypi_control', 'ik_node', ik_args)
@@ -249,9 +258,16 @@ def test_a_killed_ik_node_in_realtime_stops_the_arm_and_a_new_one_takes_over_smo
             wait_until(drained, 30.0, "the dead ik_node's last commands")
             resumed_at = len(listener.commands)
             with NodeProcess('fuzzypi_control', 'ik_node', ik_args) as second:
-                wait_until(
-                    lambda: len(listener.commands) > resumed_at + 100, 90.0, 'the new ik_node'
-                )
+                try:
+                    wait_until(
+                        lambda: len(listener.commands) > resumed_at + 100, 90.0, 'the new ik_node'
+                    )
+                except AssertionError as exc:
+                    raise AssertionError(
+                        f'{exc}: {len(listener.commands) - resumed_at} commands since; '
+                        f'new ik_node:\n{second.output()[-3000:]}\n'
+                        f'fuzzy_pi_node:\n{controller.output()[-3000:]}\nsim:\n{sim.output()[-2000:]}'
+                    ) from exc
                 assert second.alive() and sim.alive()
     finally:
         listener.close()

@@ -72,7 +72,6 @@ class Peer:
         self.policy = policy
         self.pub = self.node.create_publisher(Float64MultiArray, '/arm_controller/commands', QOS)
         self.joint_states: list[JointState] = []
-        self.joint_states_sent_ns: list[int] = []  # the driver's write time of each (system clock)
         self.momenta: list[Vector3Stamped] = []
         self.poses: list[PoseStamped] = []
         self.diagnostics: list[DiagnosticArray] = []
@@ -86,9 +85,8 @@ class Peer:
         n.create_subscription(PoseStamped, '/torso/pose', self.poses.append, QOS)
         n.create_subscription(DiagnosticArray, '/diagnostics', self.diagnostics.append, 10)
 
-    def _on_joints(self, msg: JointState, info: dict) -> None:
+    def _on_joints(self, msg: JointState) -> None:
         self.joint_states.append(msg)
-        self.joint_states_sent_ns.append(info['source_timestamp'])
         if self.policy is not None:
             command = self.policy(step_of(msg))
             if command is not None:
@@ -227,19 +225,16 @@ def test_unanswered_step_is_published_again():
     assert peer.joint_states[3].position == peer.joint_states[4].position  # the same state
 
 
-def _late_answer_and_its_repeat() -> tuple[bool, str]:
-    """One run of the late-answer case; returns whether the race-free condition held (the sim
-    published step 4 at least 2 ms after the repeat's answer was written) and why not."""
-    margin_ns = 2_000_000
+def _late_answer_and_its_repeat() -> str:
+    """One run of the late-answer case: '' when the sim recognised the repeat's answer as a
+    second answer to step 3 and kept the pipeline, or why the run could not tell."""
     sent: list[int] = []
 
     def policy(step: int):
         if step == 3 and not sent:
             # Answer after the sim published step 3 again (at 0.5-0.6 s), well before it would a
             # second time (1.0-1.1 s); then at once the answer to the repeat, as a controller that
-            # answers every state it got would. No message carries the step it answers (the
-            # ros2_control contract is a bare Float64MultiArray): the sim can only drop a second
-            # answer that it received before it published the next state.
+            # answers every state it got would.
             time.sleep(0.75)
             late = Float64MultiArray(data=sine_commands(step))
             peer.pub.publish(late)
@@ -261,29 +256,33 @@ def _late_answer_and_its_repeat() -> tuple[bool, str]:
         assert node.proc.returncode == 0, node.output()
         log = node.output()
     steps = peer.steps()
-    assert steps[:5] == [0, 1, 2, 3, 3], steps
-    step_4_sent = peer.joint_states_sent_ns[5]
-    if step_4_sent - sent[0] < margin_ns:
-        # A loaded machine preempted us between the two answers, or delayed their delivery: the
-        # sim may rightly have taken the second as step 4's answer. Not what this test is about.
-        return False, f'step 4 published {(step_4_sent - sent[0]) * 1e-6:.2f} ms after the repeat'
-    assert 'publishing it again' in log and 'unexpected=1' in log, log
+    assert steps[:5] == [0, 1, 2, 3, 3] and 'publishing it again' in log, (steps, log)
+    # No message carries the step it answers (the ros2_control contract is a bare
+    # Float64MultiArray): the sim can drop a second answer only if the middleware received it
+    # before the next state was published. A loaded machine may deliver it later (seen beside
+    # make demo: more than 2 ms after it was written); the sim then takes it for step 4's and
+    # cannot know. Such a run says nothing about what this test is about.
+    if 'received before step 4 was published' not in log:
+        return f'the repeat reached the sim after step 4: {steps[5:7]}, unexpected=1: ' + str(
+            'unexpected=1' in log
+        )
+    assert 'unexpected=1' in log, log
     assert steps[5:] == list(range(4, 21)), steps
     positions = [m.position for i, m in enumerate(peer.joint_states) if i != 4]
     with HumanoidWorld(WorldConfig()) as world:  # every step got its own answer, once
         states = [world.state()] + [world.step(sine_commands(k)) for k in range(20)]
     assert np.array_equal(np.array(positions), np.array([s.positions for s in states]))
-    return True, ''
+    return ''
 
 
 def test_a_late_answer_and_its_repeat_do_not_shift_the_lockstep_pipeline():
     why_not = []
     for _ in range(4):
-        held, reason = _late_answer_and_its_repeat()
-        if held:
+        reason = _late_answer_and_its_repeat()
+        if not reason:
             return
         why_not.append(reason)
-    raise AssertionError(f'the race-free condition never held: {why_not}')
+    raise AssertionError(f'the sim never received the repeat in time: {why_not}')
 
 
 def test_reset_service_restores_the_initial_stance():

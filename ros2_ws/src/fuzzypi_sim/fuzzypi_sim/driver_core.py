@@ -269,8 +269,14 @@ class DriverCore:
         )
         if self.params.mode == 'lockstep' and (not self.awaiting or stale):
             self.counters.unexpected += 1
+            why = (
+                f'received before step {self.step} was published: a second answer to an earlier '
+                f'state'
+                if self.awaiting
+                else 'while none is awaited'
+            )
             self._log.warning(
-                f'command while none is awaited (unexpected: {self.counters.unexpected}), ignored',
+                f'command {why} (unexpected: {self.counters.unexpected}), ignored',
                 throttle_duration_sec=1.0,
             )
             return
