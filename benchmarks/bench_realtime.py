@@ -59,14 +59,14 @@ CONFIGURATIONS = (
         'commands',
         'events',
         recorder_niceness=10,
-    ),  # fmt: skip
+    ),
     Configuration(
         'arm_controllers, EventsExecutor, SCHED_FIFO, full recorder',
         True,
         'all',
         'events',
         fifo=True,
-    ),  # fmt: skip
+    ),
     Configuration(
         'arm_controllers, EventsExecutor, SCHED_FIFO, recorder of the commands '
         '(run_experiment --realtime)',
@@ -74,7 +74,7 @@ CONFIGURATIONS = (
         'commands',
         'events',
         fifo=True,
-    ),  # fmt: skip
+    ),
 )
 
 
