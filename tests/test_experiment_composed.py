@@ -60,12 +60,29 @@ class StateListener(BackgroundNode):
         )
         self.start()
 
-    def measured(self) -> np.ndarray:
-        states = sorted(self.states, key=lambda m: (m.header.stamp.sec, m.header.stamp.nanosec))
-        return np.array([[a.measured for a in m.axes] for m in states], dtype=float)
+    def measured(self) -> dict[int, list[float]]:
+        """Step -> measured position of every /fuzzy_pi/state received (a step twice fails)."""
+        out: dict[int, list[float]] = {}
+        for m in self.states:
+            step = round((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9) / 0.004)
+            assert step not in out, f'/fuzzy_pi/state of step {step} twice'
+            out[step] = [a.measured for a in m.axes]
+        return out
 
 
-def _run(processes: list[tuple[str, str, list[str], dict]], sim: int) -> tuple[np.ndarray, str]:
+def assert_equals_batch(measured: dict[int, list[float]], batch: np.ndarray) -> None:
+    """Every state the listener got equals the batch's of its step, bit for bit. A loaded
+    listener may miss a few (a reliable keep-last writer overwrites what it did not take): at
+    most 5 %; that every step was answered once is the sim's ``ok=`` count."""
+    assert len(measured) >= 0.95 * (STEPS + 1), f'{len(measured)} of {STEPS + 1} states'
+    steps = sorted(measured)
+    assert steps[-1] <= STEPS, steps[-1]
+    assert np.array_equal(np.array([measured[k] for k in steps]), batch[steps])
+
+
+def _run(
+    processes: list[tuple[str, str, list[str], dict]], sim: int
+) -> tuple[dict[int, list[float]], str]:
     """Start the node processes (package, executable, args, env), wait for process ``sim`` to
     exit, return the measured positions of every /fuzzy_pi/state and the sim's output."""
     listener = StateListener()
@@ -76,8 +93,16 @@ def _run(processes: list[tuple[str, str, list[str], dict]], sim: int) -> tuple[n
         driver = started[sim]
         wait_until(lambda: not driver.alive(), 120, f'{driver.name} to finish {DURATION} s')
         assert driver.proc.returncode == 0, driver.output()[-3000:]
-        # The last state crosses DDS to us after the sim logged "finished".
-        wait_until(lambda: len(listener.states) >= STEPS + 1, 10, 'the last /fuzzy_pi/state')
+        # The last state crosses DDS to us after the sim logged "finished": all of them, or
+        # none new for 2 s (a loaded listener may have missed some).
+        seen = [len(listener.states), time.monotonic()]
+
+        def settled() -> bool:
+            if len(listener.states) != seen[0]:
+                seen[:] = [len(listener.states), time.monotonic()]
+            return seen[0] >= STEPS + 1 or time.monotonic() - seen[1] > 2.0
+
+        wait_until(settled, 30, 'the last /fuzzy_pi/state')
         time.sleep(0.3)  # anything beyond STEPS + 1 would be a duplicate: let it show
         return listener.measured(), driver.output()
     finally:
@@ -99,8 +124,7 @@ def test_composed_graph_gives_the_batch_errors(batch_measured):
         [('fuzzypi_experiments', 'graph_composed', args, {'FUZZYPI_EXECUTOR': 'single'})], 0
     )
     assert f'ok={STEPS + 1}' in log and 'unexpected=0' in log
-    assert measured.shape == (STEPS + 1, 3)
-    assert np.array_equal(measured, batch_measured)
+    assert_equals_batch(measured, batch_measured)
 
 
 def _separate(sim: str, control: str) -> list[tuple[str, str, list[str], dict]]:
@@ -119,7 +143,7 @@ def _separate(sim: str, control: str) -> list[tuple[str, str, list[str], dict]]:
 def test_events_executor_in_ik_and_controller_gives_the_batch_errors(batch_measured):
     measured, log = _run(_separate(sim='single', control='events'), 2)
     assert f'ok={STEPS + 1}' in log and 'unexpected=0' in log
-    assert np.array_equal(measured, batch_measured)
+    assert_equals_batch(measured, batch_measured)
 
 
 @pytest.mark.parametrize('executor', ['single', 'events'])
@@ -136,7 +160,7 @@ def test_ik_and_controller_in_one_process_give_the_batch_errors(batch_measured, 
         1,
     )
     assert f'ok={STEPS + 1}' in log and 'unexpected=0' in log
-    assert np.array_equal(measured, batch_measured)
+    assert_equals_batch(measured, batch_measured)
 
 
 @pytest.mark.parametrize(

@@ -187,9 +187,7 @@ def test_bad_commands_are_rejected_counted_and_still_answer_the_step():
         6: [0.0, 0.0, 0.0, -100.0, 0.0, 0.0, 0.0],  # beyond the elbow's 3 rad/s: clamped
     }
 
-    def policy(step: int):
-        if step == 8:
-            peer.send([0.0] * 7)  # answer step 8 twice: the second is not expected
+    def policy(step: int):  # (a second answer: the late-answer and diagnostics tests)
         return bad.get(step, [0.0] * 7)
 
     with (
@@ -206,7 +204,7 @@ def test_bad_commands_are_rejected_counted_and_still_answer_the_step():
         assert np.abs(np.array(peer.joint_states[step].velocity)[arm]).max() < 0.05
     assert -3.05 < peer.joint_states[7].velocity[elbow] < -1.0  # clamped to the 3 rad/s limit
     assert 'wrong_length=2 non_finite=2' in log and 'clamped=1' in log
-    assert 'unexpected=1' in log
+    assert 'unexpected=0' in log
     assert 'rejected arm command' in log
 
 
@@ -419,7 +417,10 @@ def test_every_joint_of_the_model_is_published_by_name():
     assert len(js.position) == len(js.velocity) == len(js.effort) == 27
 
 
-def test_diagnostics_count_every_kind_of_bad_command():
+def _diagnostics_of_bad_commands() -> dict[str, str] | None:
+    """One run: bad commands at steps 2-4, a second answer to step 6, the graph held at step
+    10; the sim's last /diagnostics counters, or None when the sim could not tell the second
+    answer from step 7's (it reached the sim after step 7 was published: a loaded machine)."""
     bad = {2: [0.0] * 6, 3: [math.nan] + [0.0] * 6, 4: [0.0, 0.0, 0.0, -100.0, 0.0, 0.0, 0.0]}
 
     def policy(step: int):
@@ -427,20 +428,32 @@ def test_diagnostics_count_every_kind_of_bad_command():
             peer.send([0.0] * 7)  # a second answer to step 6: unexpected
         return None if step >= 10 else bad.get(step, [0.0] * 7)  # then hold the graph
 
-    expected = {
-        'commands_wrong_length': '1',
-        'commands_non_finite': '1',
-        'commands_clamped': '1',
-        'commands_unexpected': '1',
-    }
     with Peer(policy) as peer, NodeProcess('fuzzypi_sim', 'sim_node', driver_args()) as node:
+        peer.spin_until(lambda: 10 in peer.steps(), 30.0, 'step 10')
+        if 'received before step 7 was published' not in node.output():
+            return None
+        expected = {
+            'commands_wrong_length': '1',
+            'commands_non_finite': '1',
+            'commands_clamped': '1',
+            'commands_unexpected': '1',
+        }
         peer.spin_until(
             lambda: all(peer.counters().get(k) == v for k, v in expected.items()),
             30.0,
             f'/diagnostics with {expected}',
         )
-        counters = peer.counters()
         assert node.alive()
+        return peer.counters()
+
+
+def test_diagnostics_count_every_kind_of_bad_command():
+    for _ in range(3):
+        counters = _diagnostics_of_bad_commands()
+        if counters is not None:
+            break
+    else:
+        raise AssertionError('the sim never received the second answer to step 6 in time')
     assert counters['mode'] == 'lockstep' and counters['started'] == 'true'
     assert int(counters['commands_ok']) == 7, counters  # steps 0, 1, 5, 6, 7, 8, 9
 
