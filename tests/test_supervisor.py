@@ -10,6 +10,8 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
+from fuzzypi_experiments import run_experiment as runner
 from fuzzypi_experiments import supervisor
 from fuzzypi_experiments.experiment import experiment_cases
 from fuzzypi_experiments.run_experiment import Experiment, Progress, Run, graph_nodes
@@ -273,3 +275,37 @@ def test_progress_is_the_last_complete_sim_time_line(tmp_path):
     with log.open('a') as f:
         f.write('00 rtf=0.7\n')
     assert progress.update() == '2.000'
+
+
+def _bag_metadata(bag: Path, custom: dict[str, str]) -> None:
+    """A metadata.yaml as the recorder writes it (only what the runner reads)."""
+    bag.mkdir(parents=True, exist_ok=True)
+    doc = {'rosbag2_bagfile_information': {'version': 9, 'custom_data': custom}}
+    (bag / 'metadata.yaml').write_text(yaml.safe_dump(doc))
+
+
+def test_a_bag_that_missed_the_start_of_a_topic_is_recorded_again_then_refused(
+    tmp_path, monkeypatch, capsys
+):
+    """The runner's retry rule alone (the graph runs are replaced by writing their metadata):
+    a partial bag is run again, at most RECORD_RETRIES times, then the run fails by topic."""
+    bag = tmp_path / 'mass_fuzzy_pi'
+    partial = {'missed_before_subscription:/fuzzy_pi/state': '93', 'recorder': 'bag_record'}
+    outcomes = [partial, {'recorder': 'bag_record'}]
+
+    def graph_run(run, experiment, interrupt, stall):
+        _bag_metadata(run.bag, outcomes.pop(0) if outcomes else partial)
+        return True
+
+    monkeypatch.setattr(runner, 'run_one', graph_run)
+    run = Run(experiment_cases()[0][0], bag, tmp_path / 'logs')
+    assert runner.missed_at_start(bag) == {}  # no bag yet
+    assert runner.run_recorded(run, None, runner.Interrupt(), 60.0)  # the second was whole
+    assert 'missed the first messages of /fuzzy_pi/state (93): running it again' in (
+        capsys.readouterr().out
+    )
+    outcomes[:] = []  # from now on every run misses it
+    assert not runner.run_recorded(run, None, runner.Interrupt(), 60.0)
+    assert runner.missed_at_start(bag) == {'/fuzzy_pi/state': 93}
+    err = capsys.readouterr().err
+    assert f'in {runner.RECORD_RETRIES + 1} runs' in err and '/fuzzy_pi/state (93)' in err

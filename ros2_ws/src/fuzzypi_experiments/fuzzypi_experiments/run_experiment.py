@@ -31,7 +31,11 @@ port: ``--view-port``), shown by ``config/foxglove_layout.json`` as a recorded b
 
 Ctrl-C (or SIGTERM), or any node dying, stops the whole graph (SIGINT, then SIGTERM, then SIGKILL,
 recorder last: :mod:`fuzzypi_experiments.supervisor`), leaves no process behind and keeps what was
-recorded; exit code 130 after Ctrl-C, 1 after a failed run. Node logs:
+recorded; exit code 130 after Ctrl-C, 1 after a failed run. A run whose recorder matched a
+publisher late (its bag's metadata names topics whose first messages it missed,
+``missed_before_subscription``: seen on a machine loaded by other work, where discovery took
+seconds) is not analysed from a partial bag: it is run again, at most ``RECORD_RETRIES`` times,
+then the run fails naming the topics. Node logs:
 ``bags/<run>/logs/<node>.log`` (``bags/.logs/<run>/`` while the run lasts).
 ``FUZZYPI_STALL_TIMEOUT`` (wall s, 60) without a new ``sim_time=`` progress line from the sim is a
 stuck graph. Paths on the command line are the caller's, relative to where the caller stands; the
@@ -98,6 +102,8 @@ REALTIME_CMD_TIMEOUT = 0.1  # s: ik_node ramps the arm to rest when the controll
 # wall s for the controllers to discover the robot's topics before it ticks (a real robot is
 # enabled once its controllers are up; realtime ticks do not wait for anybody)
 REALTIME_CONTROLLERS_UP = 3.0
+RECORD_RETRIES = 2  # runs again of a run whose bag missed the first messages of a topic
+MISSED = 'missed_before_subscription:'  # the recorder's custom_data key prefix (record_core)
 
 
 class ExperimentError(RuntimeError):
@@ -336,6 +342,37 @@ def run_one(run: Run, experiment: Experiment, interrupt: Interrupt, stall_timeou
     return True
 
 
+def missed_at_start(bag: Path) -> dict[str, int]:
+    """Topic -> messages published before the recorder matched its publisher, from the bag's
+    metadata (empty when it got every one, or has no metadata)."""
+    try:
+        info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    except (OSError, KeyError, TypeError, yaml.YAMLError):
+        return {}
+    custom = info.get('custom_data') or {}
+    return {k[len(MISSED) :]: int(v) for k, v in custom.items() if k.startswith(MISSED)}
+
+
+def run_recorded(run: Run, experiment: Experiment, interrupt: Interrupt, stall: float) -> bool:
+    """``run_one``, again while the bag misses the start of a topic (``RECORD_RETRIES``)."""
+    for attempt in range(RECORD_RETRIES + 1):
+        if not run_one(run, experiment, interrupt, stall):
+            return False
+        missed = missed_at_start(run.bag)
+        if not missed:
+            return True
+        lost = ', '.join(f'{t} ({n})' for t, n in sorted(missed.items()))
+        if attempt == RECORD_RETRIES or interrupt:
+            print(
+                f'[{run.name}] FAILED: the recorder missed the first messages of {lost} in '
+                f'{RECORD_RETRIES + 1} runs (it matched their publishers late)',
+                file=sys.stderr,
+            )
+            return False
+        print(f'[{run.name}] the recorder missed the first messages of {lost}: running it again')
+    return False
+
+
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     root = project_root()
     parser = argparse.ArgumentParser(
@@ -443,7 +480,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if interrupt:
             break
         run = Run(case, args.bags / case.name, args.bags / '.logs' / case.name)
-        if not run_one(run, experiment, interrupt, stall_timeout):
+        if not run_recorded(run, experiment, interrupt, stall_timeout):
             ok = False
             break
     with contextlib.suppress(OSError):  # not there, or holds something we did not put there
