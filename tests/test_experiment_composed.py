@@ -52,13 +52,18 @@ class StateListener(BackgroundNode):
     def __init__(self) -> None:
         super().__init__('composed_test_listener')
         self.states: list[FuzzyPIState] = []
-        self.node.create_subscription(FuzzyPIState, '/fuzzy_pi/state', self.states.append, QOS)
+        self.sub = self.node.create_subscription(
+            FuzzyPIState, '/fuzzy_pi/state', self.states.append, QOS
+        )
         # Counted by the sim's lockstep start condition (2 subscribers on each).
         self.node.create_subscription(JointState, '/joint_states', lambda _m: None, QOS)
         self.node.create_subscription(
             Vector3Stamped, '/torso/angular_momentum', lambda _m: None, QOS
         )
         self.start()
+
+    def matched(self) -> bool:
+        return self.sub.get_publisher_count() >= 1
 
     def measured(self) -> dict[int, list[float]]:
         """Step -> measured position of every /fuzzy_pi/state received (a step twice fails)."""
@@ -88,7 +93,12 @@ def _run(
     listener = StateListener()
     started: list[NodeProcess] = []
     try:
-        for pkg, exe, args, env in processes:
+        for i, (pkg, exe, args, env) in enumerate(processes):
+            if i == sim and sim > 0:
+                # The controller side's /fuzzy_pi/state must reach us from step 0: matched
+                # before the sim starts (the sim's start condition sees only its own topics;
+                # once this match took longer than the whole run).
+                wait_until(listener.matched, 60, 'the listener matched to /fuzzy_pi/state')
             started.append(NodeProcess(pkg, exe, args, env=env))
         driver = started[sim]
         wait_until(lambda: not driver.alive(), 120, f'{driver.name} to finish {DURATION} s')
