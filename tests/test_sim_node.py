@@ -261,9 +261,7 @@ def _late_answer_and_its_repeat() -> str:
     # make demo: more than 2 ms after it was written); the sim then takes it for step 4's and
     # cannot know. Such a run says nothing about what this test is about.
     if 'received before step 4 was published' not in log:
-        return f'the repeat reached the sim after step 4: {steps[5:7]}, unexpected=1: ' + str(
-            'unexpected=1' in log
-        )
+        return f'the repeat reached the sim after step 4 (steps {steps[5:7]})'
     assert 'unexpected=1' in log, log
     assert steps[5:] == list(range(4, 21)), steps
     positions = [m.position for i, m in enumerate(peer.joint_states) if i != 4]

@@ -10,7 +10,9 @@ import time
 from pathlib import Path
 
 import pytest
-import yaml
+from fuzzypi_bag.errors import BagFormatError
+from fuzzypi_bag.metadata import metadata_document, write_metadata
+from fuzzypi_bag.record_core import missed_at_start
 from fuzzypi_experiments import run_experiment as runner
 from fuzzypi_experiments import supervisor
 from fuzzypi_experiments.experiment import experiment_cases
@@ -278,10 +280,12 @@ def test_progress_is_the_last_complete_sim_time_line(tmp_path):
 
 
 def _bag_metadata(bag: Path, custom: dict[str, str]) -> None:
-    """A metadata.yaml as the recorder writes it (only what the runner reads)."""
+    """The metadata.yaml of a finished recording with ``custom`` as its custom_data."""
     bag.mkdir(parents=True, exist_ok=True)
-    doc = {'rosbag2_bagfile_information': {'version': 9, 'custom_data': custom}}
-    (bag / 'metadata.yaml').write_text(yaml.safe_dump(doc))
+    doc = metadata_document(
+        mcap_name=f'{bag.name}.mcap', topics=[], start_ns=0, end_ns=0, custom_data=custom
+    )
+    write_metadata(bag, doc)
 
 
 def test_a_bag_that_missed_the_start_of_a_topic_is_recorded_again_then_refused(
@@ -299,13 +303,14 @@ def test_a_bag_that_missed_the_start_of_a_topic_is_recorded_again_then_refused(
 
     monkeypatch.setattr(runner, 'run_one', graph_run)
     run = Run(experiment_cases()[0][0], bag, tmp_path / 'logs')
-    assert runner.missed_at_start(bag) == {}  # no bag yet
+    with pytest.raises(BagFormatError):  # no bag yet
+        missed_at_start(bag)
     assert runner.run_recorded(run, None, runner.Interrupt(), 60.0)  # the second was whole
     assert 'missed the first messages of /fuzzy_pi/state (93): running it again' in (
         capsys.readouterr().out
     )
     outcomes[:] = []  # from now on every run misses it
     assert not runner.run_recorded(run, None, runner.Interrupt(), 60.0)
-    assert runner.missed_at_start(bag) == {'/fuzzy_pi/state': 93}
+    assert missed_at_start(bag) == {'/fuzzy_pi/state': 93}
     err = capsys.readouterr().err
-    assert f'in {runner.RECORD_RETRIES + 1} runs' in err and '/fuzzy_pi/state (93)' in err
+    assert f'in {runner.RECORD_RETRIES + 1} run(s)' in err and '/fuzzy_pi/state (93)' in err

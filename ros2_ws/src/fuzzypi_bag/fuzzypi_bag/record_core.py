@@ -19,14 +19,18 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Protocol
 
 from .errors import ConfigError
+from .metadata import read_metadata
 from .msgdefs import complete_definition
 from .storage import WriterOptions
 from .topics import CLOCK_TOPIC, Declared, is_hidden, message_class
 
 CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
+# custom_data key of metadata.yaml, + topic: messages published before the recorder subscribed
+MISSED_KEY = 'missed_before_subscription:'
 DRAIN_LIMIT = 10.0  # s: at most this long to take what DDS delivered before a stop
 
 
@@ -182,7 +186,7 @@ class Recording:
         for topic, n in sorted(self.dropped_before_clock.items()):
             self.writer.custom_data[f'dropped_before_clock:{topic}'] = str(n)
         for topic, n in sorted(self.missed_before_subscription.items()):
-            self.writer.custom_data[f'missed_before_subscription:{topic}'] = str(n)
+            self.writer.custom_data[f'{MISSED_KEY}{topic}'] = str(n)
         self.writer.custom_data['recorder'] = 'fuzzypi_bag/bag_record'
         self.writer.close()
         total = sum(counts.values())
@@ -212,3 +216,11 @@ def spin_and_drain(
         before = recording.received
         spin_once(0.02)
         quiet = quiet + 1 if recording.received == before else 0
+
+
+def missed_at_start(folder: Path) -> dict[str, int]:
+    """Topic -> messages its publisher sent before the recorder matched it, as a finished
+    recording noted them in ``folder/metadata.yaml`` (empty: it got every one). Raises
+    ``BagFormatError`` for a folder that is no bag."""
+    custom = read_metadata(folder).get('custom_data') or {}
+    return {k[len(MISSED_KEY) :]: int(v) for k, v in custom.items() if k.startswith(MISSED_KEY)}

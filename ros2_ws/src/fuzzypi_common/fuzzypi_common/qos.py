@@ -95,11 +95,8 @@ def as_reported(profile: QoSProfile) -> QoSProfile:
     default) reads as infinite there. Compared as they are, our own profile (0) and a peer's
     from the graph (infinite) would be 'incompatible' for every peer: 'Subscription has a
     deadline, but publisher does not'."""
-    durations = ('deadline', 'lifespan', 'liveliness_lease_duration')
-    if all(getattr(profile, d).nanoseconds != 0 for d in durations):
-        return profile
     copy = QoSProfile(**{k: getattr(profile, k) for k in QOS_FIELDS})
-    for d in durations:
+    for d in ('deadline', 'lifespan', 'liveliness_lease_duration'):
         if getattr(copy, d).nanoseconds == 0:
             setattr(copy, d, Infinite)
     return copy

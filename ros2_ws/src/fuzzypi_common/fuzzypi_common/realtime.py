@@ -8,7 +8,7 @@ at start (the URDF, the model, numpy arrays), milliseconds on this machine; ``gc
 those out of its way. And an idle CPU takes time to wake: on this virtual machine (cpuidle driver
 haltpoll) a halted vCPU woke late often enough that 0.5-1.4 % of the states were not answered
 before the next tick; a CPU wake-up latency request (PM QoS, ``/dev/cpu_dma_latency``, as
-cyclictest makes) keeps idle CPUs polling while the process runs: 0.2-0.5 %
+cyclictest makes) keeps idle CPUs polling while the process runs: 0.2-0.9 %
 (benchmarks/bench_realtime.py). Its price: the machine's idle CPUs spin instead of sleeping for
 as long as the process holds the request.
 

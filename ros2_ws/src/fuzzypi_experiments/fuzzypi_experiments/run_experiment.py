@@ -66,6 +66,7 @@ from types import FrameType
 
 import yaml
 from fuzzypi_bag.errors import BagError
+from fuzzypi_bag.record_core import missed_at_start
 
 from fuzzypi_experiments.experiment import (
     COMPENSATED,
@@ -103,7 +104,6 @@ REALTIME_CMD_TIMEOUT = 0.1  # s: ik_node ramps the arm to rest when the controll
 # enabled once its controllers are up; realtime ticks do not wait for anybody)
 REALTIME_CONTROLLERS_UP = 3.0
 RECORD_RETRIES = 2  # runs again of a run whose bag missed the first messages of a topic
-MISSED = 'missed_before_subscription:'  # the recorder's custom_data key prefix (record_core)
 
 
 class ExperimentError(RuntimeError):
@@ -342,30 +342,23 @@ def run_one(run: Run, experiment: Experiment, interrupt: Interrupt, stall_timeou
     return True
 
 
-def missed_at_start(bag: Path) -> dict[str, int]:
-    """Topic -> messages published before the recorder matched its publisher, from the bag's
-    metadata (empty when it got every one, or has no metadata)."""
-    try:
-        info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-    except (OSError, KeyError, TypeError, yaml.YAMLError):
-        return {}
-    custom = info.get('custom_data') or {}
-    return {k[len(MISSED) :]: int(v) for k, v in custom.items() if k.startswith(MISSED)}
-
-
 def run_recorded(run: Run, experiment: Experiment, interrupt: Interrupt, stall: float) -> bool:
     """``run_one``, again while the bag misses the start of a topic (``RECORD_RETRIES``)."""
-    for attempt in range(RECORD_RETRIES + 1):
+    for attempt in range(1, RECORD_RETRIES + 2):
         if not run_one(run, experiment, interrupt, stall):
             return False
-        missed = missed_at_start(run.bag)
+        try:
+            missed = missed_at_start(run.bag)
+        except BagError as exc:
+            print(f'[{run.name}] FAILED: {exc}', file=sys.stderr)
+            return False
         if not missed:
             return True
         lost = ', '.join(f'{t} ({n})' for t, n in sorted(missed.items()))
-        if attempt == RECORD_RETRIES or interrupt:
+        if attempt > RECORD_RETRIES or interrupt:
             print(
                 f'[{run.name}] FAILED: the recorder missed the first messages of {lost} in '
-                f'{RECORD_RETRIES + 1} runs (it matched their publishers late)',
+                f'{attempt} run(s) (it matched their publishers late)',
                 file=sys.stderr,
             )
             return False
