@@ -110,6 +110,27 @@ def test_a_restarted_sim_with_its_clock_from_zero_is_followed_again():
     assert listener.states[-1].rejected_inputs == 0  # nothing refused as old
 
 
+def flushed_joint_states(mcap) -> int:
+    """/joint_states messages in the complete chunks a running recorder has handed to the OS."""
+    from fuzzypi_bag.reader import DAMAGE_ERRORS
+    from mcap.records import Channel, Message
+    from mcap.stream_reader import StreamReader
+
+    if not mcap.exists():
+        return 0
+    channel, count = None, 0
+    with mcap.open('rb') as f:
+        try:
+            for record in StreamReader(f, validate_crcs=True).records:
+                if isinstance(record, Channel) and record.topic == '/joint_states':
+                    channel = record.id
+                elif isinstance(record, Message) and record.channel_id == channel:
+                    count += 1
+        except DAMAGE_ERRORS:  # the open end of a file being written
+            pass
+    return count
+
+
 def test_a_killed_recorder_leaves_the_graph_running_and_its_bag_recoverable(tmp_path):
     import signal
     import subprocess
@@ -122,6 +143,7 @@ def test_a_killed_recorder_leaves_the_graph_running_and_its_bag_recoverable(tmp_
     rec_args = [
         '--ros-args', '--params-file', str(CONFIG / 'bag.yaml'), '-p', f'bag_record:output:={bag}',
         '-p', 'bag_record:topics:=[/joint_states,/torso/angular_momentum,/arm_controller/commands]',
+        '-p', 'bag_record:flush_period:=0.25',
     ]  # fmt: skip
     try:
         with (
@@ -129,18 +151,22 @@ def test_a_killed_recorder_leaves_the_graph_running_and_its_bag_recoverable(tmp_
             NodeProcess('fuzzypi_control', 'ik_node', params('ik.yaml')),
             NodeProcess('fuzzypi_control', 'fuzzy_pi_node', params('fuzzy_pi.yaml')),
         ):
-            sim_args = [*params('sim.yaml'), '-p', 'sim_node:stop_after:=1.6']
+            sim_args = [*params('sim.yaml'), '-p', 'sim_node:stop_after:=3.0']
             sim_args += ['-p', 'sim_node:lockstep_min_subscribers:=2']  # the recorder too
             wait_until(lambda: listener.sees('/arm_controller/commands'), 60.0, 'the IK')
             with NodeProcess('fuzzypi_sim', 'sim_node', sim_args) as sim:
-                wait_until(lambda: len(listener.commands) > 150, 60.0, 'the run under way')
+                # Killed once a chunk is on disk (a kill before the first flush leaves nothing
+                # to recover: CI once killed it 150 steps in, before its 1 s flush timer fired).
+                mcap = bag / 'bag.mcap'
+                wait_until(lambda: flushed_joint_states(mcap) > 0, 60.0, 'a chunk on disk')
+                assert sim.alive(), 'the run ended before the kill: make it longer'
                 recorder.send(signal.SIGKILL)  # no finalising, no metadata.yaml
                 wait_until(lambda: not sim.alive(), 120.0, 'the sim to finish without it')
                 assert sim.proc.returncode == 0, sim.output()  # the graph did not notice
                 sim_log = sim.output()
     finally:
         listener.close()
-    assert 'ok=401' in sim_log and 'unexpected=0' in sim_log  # every step of 1.6 s answered
+    assert 'ok=751' in sim_log and 'unexpected=0' in sim_log  # every step of 3 s answered
     assert not (bag / 'metadata.yaml').exists()
     fixed = subprocess.run(
         [str(RUN_NODE), 'fuzzypi_bag', 'bag_recover', str(bag)],
@@ -151,9 +177,8 @@ def test_a_killed_recorder_leaves_the_graph_running_and_its_bag_recoverable(tmp_
         stamps = [m.msg.header.stamp.sec * 10**9 + m.msg.header.stamp.nanosec
                   for m in reader.messages('/joint_states')]  # fmt: skip
     # A prefix of the run: from step 0, no gap: the chunks flushed before the kill.
-    expected = [k * 4_000_000 for k in range(len(stamps))]
-    assert len(stamps) > 0, len(stamps)  # (how much was flushed depends on the load)
-    assert stamps == expected
+    assert 0 < len(stamps) < 751, len(stamps)
+    assert stamps == [k * 4_000_000 for k in range(len(stamps))]
 
 
 def test_a_restarted_controller_takes_over_without_a_jump_beyond_the_acceleration_limits():
