@@ -151,6 +151,7 @@ def test_realtime_steps_with_the_last_valid_command(arm):
 def test_a_fall_stops_stepping_and_reports(arm):
     class Falling:
         joint_names, velocity_limits = arm.joint_names, arm.velocity_limits
+        prepare_step = arm.prepare_step
 
         def state(self):
             return arm.state()

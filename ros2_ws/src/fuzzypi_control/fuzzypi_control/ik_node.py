@@ -158,6 +158,7 @@ class IKNode(Node):
             self._reject(str(answer.reason), answer.qdot)
             return
         result = answer.result
+        self._pub_cmd.publish(command_message(answer.qdot))
         self._pub_status.publish(Int8(data=int(result.status)))
         if result.status != self._last_status:
             ok = result.status == IKStatus.NO_WARNING
@@ -167,7 +168,6 @@ class IKNode(Node):
                 throttle_duration_sec=1.0,
             )
             self._last_status = result.status
-        self._pub_cmd.publish(command_message(answer.qdot))
 
     def _publish_ee_pose(self, stamp: int, T) -> None:
         for warning in self.core.warnings:

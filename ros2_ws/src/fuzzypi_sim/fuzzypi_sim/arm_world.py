@@ -185,6 +185,9 @@ class ArmWorld(PhysicsClient):
                 physicsClientId=c,
             )
 
+    def prepare_step(self) -> None:
+        """Nothing to prepare: a step needs only its command."""
+
     def step(self, arm_velocity_command: Sequence[float]) -> WorldState:
         """Advance one control period with the arm velocity command [rad/s, arm_joints order]."""
         cmd = arm_command(arm_velocity_command, len(self._arm))

@@ -13,6 +13,7 @@ cause and ends the process with :data:`EXIT_BAD_CONFIG` (2), without a traceback
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 
 import rclpy
@@ -22,8 +23,10 @@ from fuzzypi_common.qos import QosWatch, contract_subscription
 from fuzzypi_common.realtime import ProcessParameters, configure_process_of
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerGuardCondition
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
@@ -37,6 +40,7 @@ from fuzzypi_sim.state import Plant, WorldState
 COMMAND_TOPIC = '/arm_controller/commands'
 EXIT_BAD_CONFIG = 2  # exit code of a driver that cannot start on its configuration
 FLUSH_TIMEOUT = 5.0  # s: for the last states to reach every reliable subscriber at the end
+HOUSEKEEPING_PERIOD = 0.02  # s: the executor's turn (timers, services) while lockstep runs
 START_ERRORS = (SimError, ParameterException, ValueError, TypeError)
 
 
@@ -63,6 +67,8 @@ class DriverNode(Node):
         )
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.qos_watch = QosWatch(self)
+        self._sigint = SignalHandlerGuardCondition(self.context)
+        self._command_wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, self.context.handle)
         self.create_timer(1.0, lambda: self.publish_status(self.core.status()))
         if params.mode == 'lockstep':
             self.create_timer(0.1, lambda: self.core.lockstep_tick(self._graph_missing()))
@@ -117,10 +123,10 @@ class DriverNode(Node):
         # the tick would step with the command before the one already waiting. Like a
         # ros2_control loop reading its command buffer at the start of each update, take what
         # has arrived first (the executor then finds nothing to take).
-        self._take_commands()
+        self.take_commands()
         self.core.realtime_tick()
 
-    def _take_commands(self) -> None:
+    def take_commands(self) -> None:
         sub = self._sub_cmd
         while True:
             with sub.handle:
@@ -138,6 +144,23 @@ class DriverNode(Node):
         response.success = True
         return response
 
+    def wait_for_command(self, timeout_s: float) -> bool:
+        """Block until a command is there to take (True) or ``timeout_s`` passed or Ctrl-C.
+
+        In lockstep the answer to each state is the one thing to wait for, and it is on the
+        critical path; rclpy's executor rebuilds its wait set from every entity of the node
+        (publishers' QoS events, parameter services, timers) at each turn. This waits on the
+        command subscription alone (and Ctrl-C), as ``rclpy.wait_for_message`` does; the
+        executor still serves everything else, at least every HOUSEKEEPING_PERIOD (:func:`run`).
+        """
+        wait_set = self._command_wait_set
+        wait_set.clear_entities()
+        with self._sub_cmd.handle, self._sigint.handle:
+            wait_set.add_subscription(self._sub_cmd.handle)
+            wait_set.add_guard_condition(self._sigint.handle)
+            wait_set.wait(round(timeout_s * 1e9))
+            return bool(wait_set.get_ready_entities('subscription'))
+
     # ---- the core's output --------------------------------------------------------------------
     def publish_state(self, stamp_ns: int, state: WorldState) -> None:
         self.topics.publish(stamp_ns, state)
@@ -147,6 +170,7 @@ class DriverNode(Node):
 
     def destroy_node(self) -> None:
         self.plant.close()
+        self._sigint.destroy()
         super().destroy_node()
 
 
@@ -168,8 +192,17 @@ def run(name: str, make_plant: Callable[[Node], Plant], args: list[str] | None =
             return EXIT_BAD_CONFIG
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        housekeeping = time.monotonic()
         while rclpy.ok() and node.exit_code is None:
-            executor.spin_once(timeout_sec=0.1)
+            # Lockstep: the command answering the last state is taken as soon as it is there;
+            # the executor gets its turn at least every HOUSEKEEPING_PERIOD.
+            due = housekeeping + HOUSEKEEPING_PERIOD - time.monotonic()
+            if node.core.awaiting and due > 0:
+                if node.wait_for_command(due):
+                    node.take_commands()
+                continue
+            executor.spin_once(timeout_sec=0 if node.core.awaiting else 0.1)
+            housekeeping = time.monotonic()
         if node.exit_code is not None and not node.topics.wait_for_all_acked(FLUSH_TIMEOUT):
             node.get_logger().warning(
                 f'not every subscriber acknowledged the last states within {FLUSH_TIMEOUT} s'

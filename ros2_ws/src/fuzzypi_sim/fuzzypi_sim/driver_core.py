@@ -378,6 +378,8 @@ class DriverCore:
         self._out.publish_state(self.step * self.period_ns, self.state)
         self._published_at = time.monotonic()
         self.awaiting = await_answer and self.params.mode == 'lockstep'
+        if self.awaiting:
+            self.plant.prepare_step()  # while the controllers compute the answer
 
     def status(self) -> DriverStatus:
         """The robot's state and the counters, for ``/diagnostics``."""

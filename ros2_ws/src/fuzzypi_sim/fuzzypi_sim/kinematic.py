@@ -110,6 +110,9 @@ class KinematicArm:
         self._step = 0
         return self.state()
 
+    def prepare_step(self) -> None:
+        """Nothing to prepare: a step needs only its command."""
+
     def step(self, arm_velocity_command) -> WorldState:
         cmd = np.asarray(arm_velocity_command, dtype=float)
         if cmd.shape != (len(self._arm_q),) or not np.all(np.isfinite(cmd)):

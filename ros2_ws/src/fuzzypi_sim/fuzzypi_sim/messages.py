@@ -169,13 +169,16 @@ class StateTopics:
     def publish(self, stamp_ns: int, state: WorldState) -> None:
         m = state_messages(state, stamp_ns, self.world_frame, self.base_link)
         # The clock first (a recorder stamps with it), then what the controllers answer from
-        # (the answer's latency starts here), then the rest.
+        # (the answer's latency starts here; the joints last, they complete a step's inputs),
+        # then the estimator's IMU, then the rest, while the controllers compute.
         self.clock.publish(m.clock)
-        for pub, msg in ((self.pose, m.pose), (self.twist, m.twist), (self.momentum, m.momentum)):
+        for pub, msg in ((self.pose, m.pose), (self.momentum, m.momentum)):
             if pub is not None:
                 pub.publish(msg)
-        self.imu.publish(m.imu)
         self.joints.publish(m.joints)
+        self.imu.publish(m.imu)
+        if self.twist is not None:  # the IK's only with torso_compensation on
+            self.twist.publish(m.twist)
         self.truth_pose.publish(m.pose)
         self.truth_momentum.publish(m.momentum)
         self.truth_twist.publish(m.twist)

@@ -220,7 +220,6 @@ class HumanoidWorld(PhysicsClient):
             self._integral = settled.integral.copy()
             self._tau = settled.tau.copy()
             self._read_joints()
-        self._update_damping()
         self._v_prev = tuple(self._torso_kinematics()[2].tolist())
         self._state = self._measure()
         return self._state
@@ -359,6 +358,15 @@ class HumanoidWorld(PhysicsClient):
         self._q_list = [s[0] for s in states]
         self._q = np.array(self._q_list)
         self._qd = np.array([s[1] for s in states])
+        self._damping_ready = False
+
+    def prepare_step(self) -> None:
+        """Compute what the next :meth:`step` needs before its command is known (the damping at
+        this posture); :meth:`step` does it if nobody did. A lockstep driver calls it while it
+        waits for the command, so the command's answer does not wait for it."""
+        if not self._damping_ready:
+            self._update_damping()
+            self._damping_ready = True
 
     def _update_damping(self) -> None:
         """Implicitly discretised upper-body damping D (M_u + dt D)^-1 M_u at this posture."""
@@ -411,7 +419,7 @@ class HumanoidWorld(PhysicsClient):
             self._pending.append(cmd)
             cmd = self._pending.popleft()
         self._v_prev = self._v
-        self._update_damping()
+        self.prepare_step()
         n = self.config.physics_steps
         for i in range(self._step * n, (self._step + 1) * n):
             if self._push[0] <= i < self._push[1]:
