@@ -8,7 +8,7 @@ import time
 import pytest
 from fuzzypi_bag.errors import ConfigError, UnknownTypeError
 from fuzzypi_bag.msgdefs import complete_definition, installed_typestore
-from fuzzypi_bag.play_core import StartWhen, check_settings, paced, played_topics
+from fuzzypi_bag.play_core import StartWhen, check_settings, paced, played_topics, read_ahead
 from fuzzypi_bag.reader import BagReader
 from fuzzypi_bag.storage import BagWriter, WriterOptions
 
@@ -78,3 +78,25 @@ def test_messages_come_at_their_bag_time_over_the_rate_with_the_clock_before(bag
     assert elapsed >= 0.010  # 20 ms of bag time at twice the speed
     late = [m.log_time for m, _ in paced(bag, ['/a'], 0.015, 1.0, [], False)]
     assert late == [base + 20_000_000]  # from start_offset on
+
+
+def test_a_stop_ends_the_read_ahead_while_the_bag_reader_is_waiting():
+    """A stop while the reading thread has nothing queued (a slow chunk) ends the iteration; it
+    does not wait for the reader's next message."""
+    import threading
+
+    stop: list[bool] = []
+    release = threading.Event()
+
+    def slow():
+        yield 'first'
+        release.wait(30.0)  # a chunk that takes long to load
+        yield 'second'
+
+    messages = read_ahead(slow(), stop)
+    assert next(messages) == 'first'
+    threading.Timer(0.2, lambda: stop.append(True)).start()
+    t0 = time.monotonic()
+    assert list(messages) == []
+    assert time.monotonic() - t0 < 5.0
+    release.set()

@@ -111,8 +111,11 @@ def read_ahead(messages: Iterator, stop: list[bool]) -> Iterator:
 
     thread = threading.Thread(target=fill, name='bag_read_ahead', daemon=True)
     thread.start()
-    while True:
-        item = q.get()
+    while not stop:  # a stop ends the reading thread without an `end`: do not wait for one
+        try:
+            item = q.get(timeout=0.1)
+        except queue.Empty:
+            continue
         if item is end:
             return
         if isinstance(item, BagError):
