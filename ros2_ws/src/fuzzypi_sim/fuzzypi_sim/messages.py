@@ -177,7 +177,7 @@ class StateTopics:
                 pub.publish(msg)
         self.joints.publish(m.joints)
         self.imu.publish(m.imu)
-        if self.twist is not None:  # the IK's only with torso_compensation on
+        if self.twist is not None:  # an IK input only with torso_compensation on
             self.twist.publish(m.twist)
         self.truth_pose.publish(m.pose)
         self.truth_momentum.publish(m.momentum)
