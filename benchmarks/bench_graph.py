@@ -223,18 +223,15 @@ def _last(progress: tuple) -> str:
     return progress[0] if progress else '0'
 
 
-def _recorder(executor: str) -> tuple[str, str, str, list[str], str]:
+def _recorder(
+    executor: str, scheduling: tuple[str, ...] = ()
+) -> tuple[str, str, str, list[str], str]:
+    args = ['--ros-args', '--params-file', 'config/bag.yaml', *scheduling]
     return (
         'recorder',
         'fuzzypi_bag',
         'bag_record',
-        [
-            '--ros-args',
-            '--params-file',
-            'config/bag.yaml',
-            '-p',
-            'bag_record:output:={work}/bag',
-        ],
+        [*args, '-p', 'bag_record:output:={work}/bag'],
         executor,
     )
 
@@ -260,22 +257,22 @@ def separate_graph(sim: str, ik: str, ctl: str, rec: str | None) -> list:
 def arm_controllers_graph(executor: str, realtime: bool = False) -> list:
     """The controller side in one process (``arm_controllers``), the sim and the recorder apart:
     scripts/run_experiment.sh --realtime's processes, here in lockstep; ``realtime``: with its
-    scheduling too (config/realtime.yaml: SCHED_FIFO, idle CPUs polling)."""
-    scheduling = ['--params-file', 'config/realtime.yaml'] if realtime else []
+    scheduling too (config/realtime.yaml: SCHED_FIFO, idle CPUs polling, each process's CPUs)."""
+    scheduling = ('--params-file', 'config/realtime.yaml') if realtime else ()
     return [
-        _recorder('single'),
+        _recorder('single', scheduling),
         (
             'arm_controllers',
             'fuzzypi_control',
             'arm_controllers',
-            _params('ik', 'fuzzy_pi') + CONTROLLER_OVERRIDE + scheduling,
+            _params('ik', 'fuzzy_pi') + CONTROLLER_OVERRIDE + list(scheduling),
             executor,
         ),
         (
             'sim_node',
             'fuzzypi_sim',
             'sim_node',
-            _params('sim') + SIM_OVERRIDES + WITH_RECORDER + scheduling,
+            _params('sim') + SIM_OVERRIDES + WITH_RECORDER + list(scheduling),
             'single',
         ),
     ]

@@ -97,7 +97,7 @@ def _run(conf: Configuration, say=print) -> dict:
                 else []
             )
             graph.start('recorder', 'fuzzypi_bag', 'bag_record', [
-                '--ros-args', '--params-file', str(config / 'bag.yaml'),
+                '--ros-args', '--params-file', str(config / 'bag.yaml'), *robot[2:],
                 '-p', f'bag_record:output:={work / "bag"}', *topics],
                 niceness=conf.recorder_niceness)  # fmt: skip
         ik = ['--params-file', str(config / 'ik.yaml'), '-p', 'ik_node:cmd_timeout:=0.1']

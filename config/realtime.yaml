@@ -4,12 +4,33 @@
 # (fuzzypi_common.realtime). Measured on this 2-core machine with the recorder of the two command
 # topics (bench_realtime): states answered before the next tick 64.4 % -> 99.4-99.8 %, latency
 # p99 2.66 ms -> 1.28-1.42 ms; lockstep 1.29x -> 1.85x real time (bench_graph, one run).
-# Not used in lockstep: there nothing waits on the wall clock, and a SCHED_FIFO graph would take
-# a core from everything else on a shared machine. A process of several nodes takes the highest.
-/**:
+# A process of several nodes takes the highest priority and the union of the CPUs.
+# Not used by make demo: there nothing waits on the wall clock, and a SCHED_FIFO graph would take
+# a core from everything else on a shared machine.
+#
+# cpu_affinity (as ros2_control's): the driver alone on CPU 0, the controllers and the recorder
+# on CPU 1, on this 2-core machine. The driver then never shares a CPU with the recorder, whose
+# process is woken by every message of the graph (lockstep, full recorder, four runs each:
+# 1.86-1.91x unpinned, 1.89-1.99x pinned; the recorder unpinned: 1.86-1.97x).
+sim_node:
   ros__parameters:
     thread_priority: 50
     # 0: idle CPUs poll instead of halting while the process runs (PM QoS); a halted vCPU of
     # this virtual machine wakes late: without it 98.6-99.5 % of the states were answered in
     # time. The price: the idle CPUs spin for as long as the run lasts.
     cpu_wakeup_latency: 0
+    cpu_affinity: [0]
+ik_node:
+  ros__parameters:
+    thread_priority: 50
+    cpu_wakeup_latency: 0
+    cpu_affinity: [1]
+fuzzy_pi_node:
+  ros__parameters:
+    thread_priority: 50
+    cpu_wakeup_latency: 0
+    cpu_affinity: [1]
+# The recorder keeps the default scheduler (it must never take the CPU from the loop).
+bag_record:
+  ros__parameters:
+    cpu_affinity: [1]

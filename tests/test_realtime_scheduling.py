@@ -26,21 +26,23 @@ CHILD = textwrap.dedent(
     before = threading.Thread(target=worker)  # a thread that exists before the call
     before.start()
     ready.wait()
-    problems = configure_realtime(PRIORITY)
+    problems = configure_realtime(PRIORITY, cpu_affinity=AFFINITY)
     after = threading.Thread(target=stop.wait)  # one started after it: inherits the policy
     after.start()
     tids = sorted(int(t) for t in os.listdir('/proc/self/task'))
     policies = [os.sched_getscheduler(t) for t in tids]
+    cpus = [sorted(os.sched_getaffinity(t)) for t in tids]
     stop.set()
     print(json.dumps({'problems': problems, 'policies': policies, 'log': scheduling(),
-                      'fifo': os.SCHED_FIFO}))
+                      'fifo': os.SCHED_FIFO, 'cpus': cpus}))
     """
 )
 
 
-def run_child(priority: int) -> dict:
+def run_child(priority: int, affinity: tuple[int, ...] = ()) -> dict:
+    code = CHILD.replace('PRIORITY', str(priority)).replace('AFFINITY', repr(affinity))
     out = subprocess.run(
-        [sys.executable, '-c', CHILD.replace('PRIORITY', str(priority))],
+        [sys.executable, '-c', code],
         capture_output=True, text=True, timeout=60, env=os.environ.copy(), check=True,
     )  # fmt: skip
     return json.loads(out.stdout)
@@ -54,13 +56,13 @@ def test_every_thread_runs_sched_fifo_at_the_priority_or_the_refusal_says_why():
         return
     assert child['problems'] == []
     assert len(child['policies']) == 3 and set(child['policies']) == {child['fifo']}
-    assert child['log'].startswith('SCHED_FIFO 7, ') and not child['log'].endswith(' 0 MB locked')
+    assert child['log'].startswith('SCHED_FIFO 7, ') and ' 0 MB locked' not in child['log']
 
 
 def test_priority_zero_leaves_the_process_as_it_is():
     child = run_child(0)
     assert child['problems'] == [] and child['fifo'] not in child['policies']
-    assert child['log'] == 'SCHED_OTHER 0, 0 MB locked'
+    assert child['log'].startswith('SCHED_OTHER 0, 0 MB locked, CPUs ')
 
 
 @pytest.mark.parametrize(('value', 'cause'), [(100, 'at most 99'), (-1, '>= 0')])
@@ -70,3 +72,24 @@ def test_a_priority_outside_sched_fifo_range_is_refused_by_key(value, cause):
     assert cause in str(refused.value)
     with pytest.raises(ValueError, match='thread_priority'):
         configure_realtime(value)
+
+
+def test_cpu_affinity_holds_for_every_thread_and_a_cpu_the_process_may_not_use_is_refused():
+    allowed = sorted(os.sched_getaffinity(0))
+    last = allowed[-1]
+    child = run_child(0, (last,))
+    assert child['problems'] == []
+    assert child['cpus'] == [[last]] * 3  # the thread before, the caller and the one after
+    assert child['log'].endswith(f'CPUs [{last}]')
+    missing = max(allowed) + 1
+    child = run_child(0, (missing,))
+    assert (
+        len(child['problems']) == 1 and f'CPU(s) [{missing}] not available' in child['problems'][0]
+    )
+    assert child['cpus'] == [allowed] * 3  # nothing half-done
+
+
+def test_cpu_affinity_is_a_list_of_cpu_numbers():
+    assert parse(ProcessParameters, {'cpu_affinity': [1, 0]}, ValueError).cpu_affinity == (1, 0)
+    with pytest.raises(ValueError, match=r'cpu_affinity\[0\]'):
+        parse(ProcessParameters, {'cpu_affinity': [-1]}, ValueError)

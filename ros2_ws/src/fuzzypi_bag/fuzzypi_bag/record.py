@@ -6,8 +6,10 @@ discovered, including ones that appear later), ``topic_types`` (``/topic:pkg/msg
 entries subscribed at start if selected, before any publisher exists, so a graph started at
 once loses no first steps; reliable/volatile), ``exclude_topics``, ``compression`` (``none`` |
 ``zstd``), ``chunk_size`` [bytes], ``flush_period`` [s], ``discovery_period`` [s],
-``queue_depth`` and the standard ``use_sim_time``. ``scene`` (false): also write the topics
-Foxglove draws (``/tf``, ``/tf_static``, ``/robot_description``, markers), derived from the
+``queue_depth``, the standard ``use_sim_time`` and the process's scheduling
+(:class:`fuzzypi_common.realtime.ProcessParameters`, e.g. ``cpu_affinity`` in
+config/realtime.yaml). ``scene`` (false): also write the topics Foxglove draws (``/tf``,
+``/tf_static``, ``/robot_description``, markers), derived from the
 recorded state by :mod:`fuzzypi_viz.recording`, whose parameters it then declares.
 
 Timestamps, what waits for the first ``/clock`` and the stop (take what DDS already delivered,
@@ -23,7 +25,9 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 import rclpy
+from fuzzypi_common.parameters import declare
 from fuzzypi_common.qos import NO_SUBSCRIPTION_EVENTS, QosWatch
+from fuzzypi_common.realtime import ProcessParameters, configure_process_of
 from fuzzypi_common.stamps import to_ns
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
@@ -63,6 +67,7 @@ class Recorder(Node):
             declared=parse_topic_types(d('topic_types', Parameter.Type.STRING_ARRAY).value or []),
             sim_time=self.get_parameter('use_sim_time').value,
         )
+        declare(self, ProcessParameters)  # applied by main() once the node is built
         scene = None
         if d('scene', False).value:
             from fuzzypi_viz.recording import SceneRecording  # only for a recorder that asks
@@ -183,6 +188,7 @@ def main(args: list[str] | None = None) -> int:
     code = 0
     try:
         node = Recorder()
+        configure_process_of([node], BagError)
         # Single-threaded: rclpy 7.1's EventsExecutor cannot call _on_clock, which takes the
         # message info (measured by benchmarks/bench_graph.py).
         executor = SingleThreadedExecutor()

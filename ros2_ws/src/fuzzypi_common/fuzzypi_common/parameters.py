@@ -15,7 +15,7 @@ and a bad one is refused with a message that starts with its key::
     values = declare(node, Limits)                              # rclpy node: declared + read
 
 Supported annotations: ``bool``, ``int``, ``float`` (finite), ``str``, an ``Enum`` of strings,
-``tuple[float, ...]`` / ``tuple[str, ...]`` and fixed-length tuples such as
+``tuple[float, ...]`` / ``tuple[int, ...]`` / ``tuple[str, ...]`` and fixed-length tuples such as
 ``tuple[float, float, float]``. Cross-field checks belong in the dataclass's ``__post_init__``.
 """
 

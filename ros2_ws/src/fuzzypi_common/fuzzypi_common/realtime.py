@@ -12,6 +12,11 @@ cyclictest makes) keeps idle CPUs polling while the process runs: 0.2-0.9 %
 (benchmarks/bench_realtime.py). Its price: the machine's idle CPUs spin instead of sleeping for
 as long as the process holds the request.
 
+``cpu_affinity`` keeps the process's threads on the CPUs it names, as ros2_control's
+``cpu_affinity`` does for its update thread: on this 2-core machine the driver alone on one CPU
+and the controllers beside the recorder on the other answers a lockstep step faster than
+letting the scheduler move them (config/realtime.yaml has the figures).
+
 Off by default (``thread_priority: 0``): a SCHED_FIFO process preempts every ordinary one, which
 a lockstep run on a shared machine does not need. ``run_experiment --realtime`` turns it on for
 the sim and the controllers; on a real robot set it in the driver's and controllers' YAML
@@ -57,6 +62,13 @@ class ProcessParameters:
         read_only=True,
     )
 
+    cpu_affinity: tuple[int, ...] = param(
+        (),
+        'the CPUs every thread of this process may run on (sched_setaffinity); [] = all',
+        minimum=0,
+        read_only=True,
+    )
+
     def __post_init__(self) -> None:
         if self.thread_priority > PRIORITY_MAX:
             raise ValueError(
@@ -64,19 +76,24 @@ class ProcessParameters:
             )
 
 
-def configure_realtime(priority: int, cpu_wakeup_latency: int = -1) -> list[str]:
+def configure_realtime(
+    priority: int, cpu_wakeup_latency: int = -1, cpu_affinity: Sequence[int] = ()
+) -> list[str]:
     """SCHED_FIFO at ``priority`` for every thread of this process (threads started later
     inherit it), its memory locked against page faults, the objects made so far frozen out of
     the garbage collector's way; ``cpu_wakeup_latency`` >= 0: that PM QoS request [us], held
-    until the process ends. Returns what could not be done, one message each (the process then
-    runs on as it was); nothing at all for ``priority`` 0 and no latency request."""
+    until the process ends; ``cpu_affinity``: every thread on those CPUs only (inherited too).
+    Returns what could not be done, one message each (the process then runs on as it was);
+    nothing at all for ``priority`` 0, no latency request and no affinity."""
     if not 0 <= priority <= PRIORITY_MAX:
         raise ValueError(f'thread_priority: expected 0-{PRIORITY_MAX}, got {priority}')
     problems = [] if cpu_wakeup_latency < 0 else _request_wakeup_latency(cpu_wakeup_latency)
+    if cpu_affinity:
+        problems += _set_affinity(set(cpu_affinity))
     if priority == 0:
         return problems
     try:
-        for tid in sorted(int(t) for t in os.listdir('/proc/self/task')):
+        for tid in _threads():
             try:
                 os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
             except ProcessLookupError:
@@ -95,6 +112,25 @@ def configure_realtime(priority: int, cpu_wakeup_latency: int = -1) -> list[str]
     return problems
 
 
+def _set_affinity(cpus: set[int]) -> list[str]:
+    allowed = os.sched_getaffinity(0)
+    if not cpus <= allowed:
+        return [
+            f'cpu_affinity {sorted(cpus)}: CPU(s) {sorted(cpus - allowed)} not available to this '
+            f'process (it may run on {sorted(allowed)}); running on every CPU'
+        ]
+    for tid in _threads():
+        try:
+            os.sched_setaffinity(tid, cpus)
+        except ProcessLookupError:
+            continue  # a thread that ended meanwhile
+    return []
+
+
+def _threads() -> list[int]:
+    return sorted(int(t) for t in os.listdir('/proc/self/task'))
+
+
 _held_requests: list[int] = []  # open /dev/cpu_dma_latency descriptors: the request lasts with them
 
 
@@ -109,19 +145,22 @@ def _request_wakeup_latency(microseconds: int) -> list[str]:
 
 
 def scheduling() -> str:
-    """This thread's policy and priority and the memory locked, as the kernel reports them, for
-    a log line: e.g. ``SCHED_FIFO 50, 612 MB locked``."""
+    """This thread's policy and priority, the memory locked and the CPUs it may run on, as the
+    kernel reports them, for a log line: e.g. ``SCHED_FIFO 50, 612 MB locked, CPUs [1]``."""
     policy = os.sched_getscheduler(0)
     name = {os.SCHED_FIFO: 'SCHED_FIFO', os.SCHED_RR: 'SCHED_RR'}.get(policy, 'SCHED_OTHER')
     with open('/proc/self/status') as status:
         locked_kb = next((int(ln.split()[1]) for ln in status if ln.startswith('VmLck:')), 0)
-    return f'{name} {os.sched_getparam(0).sched_priority}, {locked_kb // 1024} MB locked'
+    cpus = sorted(os.sched_getaffinity(0))
+    return (
+        f'{name} {os.sched_getparam(0).sched_priority}, {locked_kb // 1024} MB locked, CPUs {cpus}'
+    )
 
 
 def configure_process_of(nodes: Sequence[Any], error: type[Exception]) -> None:
     """Schedule this process by the ``ProcessParameters`` that ``nodes`` (rclpy nodes that
-    declared them) were given, the highest of each; logged through the first node. A bad value
-    raises ``error`` naming the key."""
+    declared them) were given: the highest priority, the lowest latency, the union of the CPUs;
+    logged through the first node. A bad value raises ``error`` naming the key."""
     given = [
         parse(ProcessParameters, {k: node.get_parameter(k).value for k in FIELDS}, error)
         for node in nodes
@@ -129,10 +168,11 @@ def configure_process_of(nodes: Sequence[Any], error: type[Exception]) -> None:
     ]
     priority = max((p.thread_priority for p in given), default=0)
     latency = [p.cpu_wakeup_latency for p in given if p.cpu_wakeup_latency >= 0]
-    if priority == 0 and not latency:
+    cpus = sorted({cpu for p in given for cpu in p.cpu_affinity})
+    if priority == 0 and not latency and not cpus:
         return
     logger = nodes[0].get_logger()
-    problems = configure_realtime(priority, min(latency, default=-1))
+    problems = configure_realtime(priority, min(latency, default=-1), cpus)
     for problem in problems:
         logger.warning(problem)
     wakeup = f', CPU wake-up latency <= {min(latency)} us' if latency else ''

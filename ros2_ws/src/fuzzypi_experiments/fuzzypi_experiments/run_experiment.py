@@ -206,6 +206,7 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
     ik = ['--ros-args', '--params-file', 'config/robot.yaml', '--params-file', 'config/ik.yaml']
     if experiment.realtime:
         sim += ['--params-file', REALTIME_PARAMS, '-p', 'sim_node:mode:=realtime']
+        recorder[1:1] = ['--params-file', REALTIME_PARAMS]  # its CPUs
         ik += [
             '--params-file',
             REALTIME_PARAMS,
