@@ -3,7 +3,7 @@
 # its update thread (its thread_priority parameter, default 50), with memory locked
 # (fuzzypi_common.realtime). Measured on this 2-core machine with the recorder of the two command
 # topics (bench_realtime): states answered before the next tick 64.4 % -> 99.4-99.8 %, latency
-# p99 2.66 ms -> 1.28-1.42 ms; lockstep 1.29x -> 1.85x real time (bench_graph, one run).
+# p99 2.66 ms -> 1.28-1.42 ms; lockstep 1.26x -> 1.93x real time (bench_graph, one run).
 # A process of several nodes takes the highest priority and the union of the CPUs.
 # Not used by make demo: there nothing waits on the wall clock, and a SCHED_FIFO graph would take
 # a core from everything else on a shared machine.
