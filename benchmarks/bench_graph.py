@@ -37,6 +37,7 @@ import re
 import shutil
 import tempfile
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -224,7 +225,7 @@ def _last(progress: tuple) -> str:
 
 
 def _recorder(
-    executor: str, scheduling: tuple[str, ...] = ()
+    executor: str, scheduling: Sequence[str] = ()
 ) -> tuple[str, str, str, list[str], str]:
     args = ['--ros-args', '--params-file', 'config/bag.yaml', *scheduling]
     return (
@@ -258,21 +259,21 @@ def arm_controllers_graph(executor: str, realtime: bool = False) -> list:
     """The controller side in one process (``arm_controllers``), the sim and the recorder apart:
     scripts/run_experiment.sh --realtime's processes, here in lockstep; ``realtime``: with its
     scheduling too (config/realtime.yaml: SCHED_FIFO, idle CPUs polling, each process's CPUs)."""
-    scheduling = ('--params-file', 'config/realtime.yaml') if realtime else ()
+    scheduling = ['--params-file', 'config/realtime.yaml'] if realtime else []
     return [
         _recorder('single', scheduling),
         (
             'arm_controllers',
             'fuzzypi_control',
             'arm_controllers',
-            _params('ik', 'fuzzy_pi') + CONTROLLER_OVERRIDE + list(scheduling),
+            _params('ik', 'fuzzy_pi') + CONTROLLER_OVERRIDE + scheduling,
             executor,
         ),
         (
             'sim_node',
             'fuzzypi_sim',
             'sim_node',
-            _params('sim') + SIM_OVERRIDES + WITH_RECORDER + list(scheduling),
+            _params('sim') + SIM_OVERRIDES + WITH_RECORDER + scheduling,
             'single',
         ),
     ]

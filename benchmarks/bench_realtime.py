@@ -82,9 +82,8 @@ def _run(conf: Configuration, say=print) -> dict:
     from fuzzypi_experiments.supervisor import Graph, domain_id
 
     config = ROOT / 'config'
-    robot = ['--params-file', str(config / 'robot.yaml')]
-    if conf.fifo:
-        robot += ['--params-file', str(config / 'realtime.yaml')]
+    scheduling = ['--params-file', str(config / 'realtime.yaml')] if conf.fifo else []
+    robot = ['--params-file', str(config / 'robot.yaml'), *scheduling]
     work = Path(tempfile.mkdtemp(prefix='bench_realtime-'))
     env = {'ROS_DOMAIN_ID': str(domain_id('bench', os.getpid() + CONFIGURATIONS.index(conf)))}
     controllers_env = {'FUZZYPI_EXECUTOR': conf.executor}
@@ -97,7 +96,7 @@ def _run(conf: Configuration, say=print) -> dict:
                 else []
             )
             graph.start('recorder', 'fuzzypi_bag', 'bag_record', [
-                '--ros-args', '--params-file', str(config / 'bag.yaml'), *robot[2:],
+                '--ros-args', '--params-file', str(config / 'bag.yaml'), *scheduling,
                 '-p', f'bag_record:output:={work / "bag"}', *topics],
                 niceness=conf.recorder_niceness)  # fmt: skip
         ik = ['--params-file', str(config / 'ik.yaml'), '-p', 'ik_node:cmd_timeout:=0.1']

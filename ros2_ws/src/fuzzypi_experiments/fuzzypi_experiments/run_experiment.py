@@ -184,6 +184,8 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
         recorder_parameters = tuple((k, v) for k, v in recorder_parameters if k != 'scene')
     scene = dict(recorder_parameters).get('scene', '').lower() == 'true'
     recorder = ['--ros-args', *(scene_files if scene else []), '--params-file', 'config/bag.yaml']
+    if experiment.realtime:
+        recorder += ['--params-file', REALTIME_PARAMS]  # its CPUs
     recorder += ['-p', f'bag_record:output:={run.bag}']
     if topics:
         recorder += ['-p', f'bag_record:topics:=[{",".join(topics)}]']
@@ -206,7 +208,6 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
     ik = ['--ros-args', '--params-file', 'config/robot.yaml', '--params-file', 'config/ik.yaml']
     if experiment.realtime:
         sim += ['--params-file', REALTIME_PARAMS, '-p', 'sim_node:mode:=realtime']
-        recorder[1:1] = ['--params-file', REALTIME_PARAMS]  # its CPUs
         ik += [
             '--params-file',
             REALTIME_PARAMS,
