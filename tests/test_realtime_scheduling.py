@@ -1,4 +1,5 @@
-"""fuzzypi_common.realtime: SCHED_FIFO for every thread, memory locked, clear refusals.
+"""fuzzypi_common.realtime: SCHED_FIFO for every thread but the middleware's writer and event
+threads, memory locked, clear refusals.
 
 Each case runs in a child process, so that the test process keeps its own scheduling.
 """
@@ -26,6 +27,11 @@ CHILD = textwrap.dedent(
     before = threading.Thread(target=worker)  # a thread that exists before the call
     before.start()
     ready.wait()
+    if NAMED:  # one named as Fast DDS names its asynchronous writer thread
+        named = threading.Thread(target=stop.wait)
+        named.start()
+        with open(f'/proc/self/task/{named.native_id}/comm', 'w') as comm:
+            comm.write('dds.asyn.0.0')
     problems = configure_realtime(PRIORITY, cpu_affinity=AFFINITY)
     after = threading.Thread(target=stop.wait)  # one started after it: inherits the policy
     after.start()
@@ -39,8 +45,9 @@ CHILD = textwrap.dedent(
 )
 
 
-def run_child(priority: int, affinity: tuple[int, ...] = ()) -> dict:
+def run_child(priority: int, affinity: tuple[int, ...] = (), named: bool = False) -> dict:
     code = CHILD.replace('PRIORITY', str(priority)).replace('AFFINITY', repr(affinity))
+    code = code.replace('NAMED', repr(named))
     out = subprocess.run(
         [sys.executable, '-c', code],
         capture_output=True, text=True, timeout=60, env=os.environ.copy(), check=True,
@@ -48,15 +55,72 @@ def run_child(priority: int, affinity: tuple[int, ...] = ()) -> dict:
     return json.loads(out.stdout)
 
 
+def fifo_refused(child: dict, priority: int) -> bool:
+    return (
+        bool(child['problems'])
+        and f'SCHED_FIFO priority {priority} refused' in (child['problems'][0])
+    )
+
+
 def test_every_thread_runs_sched_fifo_at_the_priority_or_the_refusal_says_why():
     child = run_child(7)
-    if child['problems'] and 'SCHED_FIFO priority 7 refused' in child['problems'][0]:
+    if fifo_refused(child, 7):
         assert child['fifo'] not in child['policies']  # nothing half-done
         assert child['log'].startswith('SCHED_OTHER 0')
         return
     assert child['problems'] == []
     assert len(child['policies']) == 3 and set(child['policies']) == {child['fifo']}
     assert child['log'].startswith('SCHED_FIFO 7, ') and ' 0 MB locked' not in child['log']
+
+
+def test_the_middlewares_writer_thread_keeps_the_default_scheduler():
+    child = run_child(7, named=True)
+    if fifo_refused(child, 7):
+        return
+    assert len(child['policies']) == 4
+    assert child['policies'].count(child['fifo']) == 3  # the caller, the one before and after
+    assert child['log'].startswith('SCHED_FIFO 7 (1 of 4 threads SCHED_OTHER), ')
+
+
+NODE_CHILD = textwrap.dedent(
+    """
+    import json, os
+    import rclpy
+    from std_msgs.msg import Float64MultiArray
+    from fuzzypi_common.realtime import configure_realtime
+    rclpy.init()
+    node = rclpy.create_node('realtime_probe')
+    node.create_subscription(Float64MultiArray, 'probe', lambda m: None, 10)
+    problems = configure_realtime(7)
+    threads = {}
+    for t in sorted(os.listdir('/proc/self/task')):
+        with open(f'/proc/self/task/{t}/comm') as comm:
+            threads[t] = (comm.read().strip(), os.sched_getscheduler(int(t)))
+    node.destroy_node()
+    rclpy.shutdown()
+    print(json.dumps({'problems': problems, 'threads': list(threads.values()),
+                      'main': threads[str(os.getpid())], 'fifo': os.SCHED_FIFO}))
+    """
+)
+
+
+def test_a_node_process_keeps_its_receive_threads_fifo_and_its_dds_writer_thread_not():
+    """The middleware's own thread names, as this rmw (rmw_fastrtps_cpp) gives them."""
+    out = subprocess.run(
+        [sys.executable, '-c', NODE_CHILD],
+        capture_output=True, text=True, timeout=60, env=os.environ.copy(), check=True,
+    )  # fmt: skip
+    child = json.loads(out.stdout.splitlines()[-1])
+    if fifo_refused(child, 7):
+        return
+    fifo = child['fifo']
+    assert child['main'][1] == fifo
+    by_name = {name: policy for name, policy in child['threads']}
+    writers = [n for n in by_name if n.startswith('dds.asyn')]
+    receivers = [n for n in by_name if n.startswith('dds.shm.') and n != 'dds.shm.wdog']
+    assert writers and receivers, f'thread names changed: {sorted(by_name)}'
+    assert all(by_name[n] != fifo for n in writers)
+    assert all(by_name[n] == fifo for n in receivers)
 
 
 def test_priority_zero_leaves_the_process_as_it_is():

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import time
 from collections.abc import Callable
 
@@ -15,6 +16,7 @@ import numpy as np
 import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from fuzzypi_common.realtime import DEFAULT_SCHEDULED
 from fuzzypi_sim.config import ARM_JOINTS, WorldConfig
 from fuzzypi_sim.world import HumanoidWorld
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
@@ -341,28 +343,38 @@ def test_realtime_watchdog_zeroes_the_arm_when_commands_stop():
     assert 'rejected arm command: non-finite' in log
 
 
-def fifo_threads(pid: int) -> tuple[int, int]:
-    """(threads of process ``pid`` that run SCHED_FIFO, all its threads), from /proc."""
-    policies = []
+def thread_policies(pid: int) -> dict[str, list[int]]:
+    """The scheduling policy of each thread of process ``pid``, by thread name, from /proc."""
+    policies: dict[str, list[int]] = {}
     for tid in os.listdir(f'/proc/{pid}/task'):
         with open(f'/proc/{pid}/task/{tid}/stat') as f:
             stat = f.read()
-        policies.append(int(stat[stat.rindex(')') + 2 :].split()[38]))  # field 41: policy
-    return sum(p == os.SCHED_FIFO for p in policies), len(policies)
+        name = stat[stat.index('(') + 1 : stat.rindex(')')]
+        policy = int(stat[stat.rindex(')') + 2 :].split()[38])  # field 41: policy
+        policies.setdefault(name, []).append(policy)
+    return policies
 
 
-def test_a_realtime_driver_with_a_thread_priority_runs_every_thread_sched_fifo():
+def test_a_realtime_driver_with_a_thread_priority_runs_its_threads_sched_fifo():
+    """Every thread but the middleware's writer, event and watchdog threads (they keep the
+    default scheduler: fuzzypi_common.realtime)."""
     args = driver_args(mode='realtime', thread_priority=10, command_timeout=0.0)
     with Peer() as peer, NodeProcess('fuzzypi_sim', 'sim_node', args) as node:
         peer.spin_until(lambda: len(peer.joint_states) > 20, 30.0, 'realtime states')
-        fifo, threads = fifo_threads(node.pid)
+        policies = thread_policies(node.pid)
         log = node.output()
+    fifo = sum(p == os.SCHED_FIFO for ps in policies.values() for p in ps)
     if 'SCHED_FIFO priority 10 refused' in log:  # a machine that does not allow it: said so
         assert 'realtime: SCHED_OTHER 0' in log and fifo == 0, log
-    else:
-        assert 'realtime: SCHED_FIFO 10' in log, log
-        assert fifo == threads > 3, (fifo, threads)  # the executor's and the middleware's
-        assert ' 0 MB locked' not in log, log
+        return
+    kept = {n: ps for n, ps in policies.items() if n.startswith(DEFAULT_SCHEDULED)}
+    others = {n: ps for n, ps in policies.items() if n not in kept}
+    assert kept and all(p != os.SCHED_FIFO for ps in kept.values() for p in ps), policies
+    assert all(p == os.SCHED_FIFO for ps in others.values() for p in ps), policies
+    assert any(n.startswith('dds.shm.') for n in others), policies  # the receive threads
+    said = re.search(r'realtime: SCHED_FIFO 10 \((\d+) of \d+ threads SCHED_OTHER\)', log)
+    assert said and int(said.group(1)) == sum(map(len, kept.values())), log
+    assert ' 0 MB locked' not in log, log
 
 
 def test_negative_watchdog_timeout_is_refused_at_start():

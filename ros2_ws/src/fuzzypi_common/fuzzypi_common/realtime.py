@@ -1,7 +1,14 @@
 """Realtime scheduling of a control process (no rclpy): what ros2_control's controller_manager
 does for its update thread (its ``thread_priority`` parameter; realtime_tools'
 ``configure_sched_fifo`` and ``lock_memory``), here for a whole Python process, since its
-executor thread and the middleware's threads are all on the path from a state to its command.
+executor thread and the middleware's receive threads are all on the path from a state to its
+command. The middleware's other threads keep the default scheduler (:data:`DEFAULT_SCHEDULED`):
+Fast DDS's asynchronous writer thread retries a busy writer's lock in a loop that never blocks
+(ros2/rmw_fastrtps#666); at the same SCHED_FIFO priority, on the one CPU of a pinned driver, it
+kept the thread that held the lock from ever running again: the driver stopped stepping and
+its process had to be killed. rmw_fastrtps publishes in the caller's thread (its default
+synchronous mode), so that thread is off the path anyway, as are the timed-event thread
+(heartbeats) and the shared-memory watchdog.
 
 Python adds a stall of its own: a full garbage collection walks every object the process made
 at start (the URDF, the model, numpy arrays), milliseconds on this machine; ``gc.freeze`` moves
@@ -30,6 +37,7 @@ import ctypes
 import gc
 import os
 import struct
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from typing import Any
@@ -39,6 +47,9 @@ from fuzzypi_common.parameters import param, parse
 PRIORITY_MAX = 99  # SCHED_FIFO's range on Linux: 1-99
 _MCL_CURRENT, _MCL_FUTURE = 1, 2  # <sys/mman.h>
 CPU_LATENCY_DEVICE = '/dev/cpu_dma_latency'
+# Thread name prefixes (/proc/<pid>/task/<tid>/comm) left on the default scheduler: Fast DDS's
+# asynchronous writer, timed events and shared-memory watchdog (module docstring).
+DEFAULT_SCHEDULED = ('dds.asyn', 'dds.ev', 'dds.shm.wdog')
 
 
 @dataclass(frozen=True)
@@ -79,8 +90,9 @@ class ProcessParameters:
 def configure_realtime(
     priority: int, cpu_wakeup_latency: int = -1, cpu_affinity: Sequence[int] = ()
 ) -> list[str]:
-    """SCHED_FIFO at ``priority`` for every thread of this process (threads started later
-    inherit it), its memory locked against page faults, the objects made so far frozen out of
+    """SCHED_FIFO at ``priority`` for every thread of this process but the middleware's
+    :data:`DEFAULT_SCHEDULED` ones (threads started later inherit their creator's), its memory
+    locked against page faults, the objects made so far frozen out of
     the garbage collector's way; ``cpu_wakeup_latency`` >= 0: that PM QoS request [us], held
     until the process ends; ``cpu_affinity``: every thread on those CPUs only (inherited too).
     Returns what could not be done, one message each (the process then runs on as it was);
@@ -94,6 +106,8 @@ def configure_realtime(
         return problems
     try:
         for tid in _threads():
+            if _thread_name(tid).startswith(DEFAULT_SCHEDULED):
+                continue
             try:
                 os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
             except ProcessLookupError:
@@ -131,6 +145,14 @@ def _threads() -> list[int]:
     return sorted(int(t) for t in os.listdir('/proc/self/task'))
 
 
+def _thread_name(tid: int) -> str:
+    try:
+        with open(f'/proc/self/task/{tid}/comm') as comm:
+            return comm.read().strip()
+    except OSError:
+        return ''  # a thread that ended meanwhile
+
+
 _held_requests: list[int] = []  # open /dev/cpu_dma_latency descriptors: the request lasts with them
 
 
@@ -145,16 +167,30 @@ def _request_wakeup_latency(microseconds: int) -> list[str]:
 
 
 def scheduling() -> str:
-    """This thread's policy and priority, the memory locked and the CPUs it may run on, as the
-    kernel reports them, for a log line: e.g. ``SCHED_FIFO 50, 612 MB locked, CPUs [1]``."""
+    """This thread's policy and priority, the policies of the process's threads that differ,
+    the memory locked and the CPUs it may run on, as the kernel reports them, for a log line:
+    e.g. ``SCHED_FIFO 50 (3 of 16 threads SCHED_OTHER), 896 MB locked, CPUs [1]``."""
     policy = os.sched_getscheduler(0)
-    name = {os.SCHED_FIFO: 'SCHED_FIFO', os.SCHED_RR: 'SCHED_RR'}.get(policy, 'SCHED_OTHER')
+    threads = _threads()
+    differing: Counter[str] = Counter()
+    for tid in threads:
+        try:
+            if (other := os.sched_getscheduler(tid)) != policy:
+                differing[_policy_name(other)] += 1
+        except ProcessLookupError:
+            continue  # a thread that ended meanwhile
+    mixed = ', '.join(f'{n} of {len(threads)} threads {name}' for name, n in differing.items())
     with open('/proc/self/status') as status:
         locked_kb = next((int(ln.split()[1]) for ln in status if ln.startswith('VmLck:')), 0)
     cpus = sorted(os.sched_getaffinity(0))
     return (
-        f'{name} {os.sched_getparam(0).sched_priority}, {locked_kb // 1024} MB locked, CPUs {cpus}'
+        f'{_policy_name(policy)} {os.sched_getparam(0).sched_priority}'
+        f'{f" ({mixed})" if mixed else ""}, {locked_kb // 1024} MB locked, CPUs {cpus}'
     )
+
+
+def _policy_name(policy: int) -> str:
+    return {os.SCHED_FIFO: 'SCHED_FIFO', os.SCHED_RR: 'SCHED_RR'}.get(policy, 'SCHED_OTHER')
 
 
 def configure_process_of(nodes: Sequence[Any], error: type[Exception]) -> None:
