@@ -28,11 +28,11 @@ def arm_controllers() -> list[FuzzyPINode | IKNode]:
     """The controller and the IK, wired to each other in this process."""
     controller = FuzzyPINode(in_process_pose=True)
     try:
-        ik = IKNode(in_process_commands=True, ee_pose_sink=controller.on_pose)
+        ik = IKNode(in_process_commands=True, ee_pose_sink=controller.pose)
     except BaseException:
         controller.destroy_node()
         raise
-    controller.cmd_sink = ik.on_command
+    controller.cmd_sink = ik.command
     return [controller, ik]
 
 

@@ -56,15 +56,16 @@ START_ONLY = start_only(
 
 
 class FuzzyPINode(Node):
-    """``in_process_pose``: take ``/ee/pose`` from an IK node of this process (:meth:`on_pose`,
+    """``in_process_pose``: take ``/ee/pose`` from an IK node of this process (:meth:`pose`,
     see ``arm_controllers``) instead of subscribing it; ``cmd_sink``: also hand each
-    ``/fuzzy_pi/cmd_vel`` to such a node, before it is published."""
+    ``/fuzzy_pi/cmd_vel``'s content (stamp, frame, linear, angular) to such a node, before the
+    message is built and published."""
 
     def __init__(
         self,
         *,
         in_process_pose: bool = False,
-        cmd_sink: Callable[[TwistStamped], None] | None = None,
+        cmd_sink: Callable[[int, str, tuple, tuple], None] | None = None,
     ) -> None:
         super().__init__('fuzzy_pi_node')
         self.cmd_sink = cmd_sink
@@ -116,7 +117,11 @@ class FuzzyPINode(Node):
 
     def on_pose(self, msg: PoseStamped) -> None:
         p = msg.pose.position
-        self._publish(header_ns(msg), self.core.pose(header_ns(msg), (p.x, p.y, p.z)))
+        self.pose(header_ns(msg), (p.x, p.y, p.z))
+
+    def pose(self, stamp: int, position: tuple[float, float, float]) -> None:
+        """The end-effector position of step ``stamp`` (``/ee/pose``'s, world frame)."""
+        self._publish(stamp, self.core.pose(stamp, position))
 
     def _on_momentum(self, msg: Vector3Stamped) -> None:
         h = msg.vector
@@ -128,10 +133,11 @@ class FuzzyPINode(Node):
         self.core.warnings.clear()
         if out is None:
             return
-        cmd = cmd_vel_message(out, stamp, self.frame_id)
         if self.cmd_sink is not None:
-            self.cmd_sink(cmd)  # the command path first: its answer is what the robot waits for
-        self.cmd_pub.publish(cmd)
+            # The command path first, before any message is built: its answer is what the robot
+            # waits for. The same floats the message carries.
+            self.cmd_sink(stamp, self.frame_id, tuple(map(float, out.velocity)), (0.0, 0.0, 0.0))
+        self.cmd_pub.publish(cmd_vel_message(out, stamp, self.frame_id))
         if self.core.controller.started:
             self.target_pub.publish(target_message(out, stamp, self.frame_id))
         self.state_pub.publish(state_message(out, stamp, self.frame_id, self.core.rejected))

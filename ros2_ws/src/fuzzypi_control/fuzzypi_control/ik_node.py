@@ -50,14 +50,15 @@ START_ONLY = start_only(
 
 class IKNode(Node):
     """``in_process_commands``: take the commands from a controller node of this process
-    (:meth:`on_command`, see ``arm_controllers``) instead of subscribing ``cmd_topic``;
-    ``ee_pose_sink``: also hand each ``/ee/pose`` to such a node, before it is published."""
+    (:meth:`command`, see ``arm_controllers``) instead of subscribing ``cmd_topic``;
+    ``ee_pose_sink``: also hand each ``/ee/pose``'s stamp and position to such a node, before
+    the message is built and published."""
 
     def __init__(
         self,
         *,
         in_process_commands: bool = False,
-        ee_pose_sink: Callable[[PoseStamped], None] | None = None,
+        ee_pose_sink: Callable[[int, tuple[float, float, float]], None] | None = None,
     ) -> None:
         super().__init__('ik_node')
         self.ee_pose_sink = ee_pose_sink
@@ -148,12 +149,22 @@ class IKNode(Node):
         self._publish_ee_pose(header_ns(msg), T)
 
     def on_command(self, msg: TwistStamped) -> None:
-        self._last_cmd_arrival = time.monotonic()
-        self._halting = False
         lin, ang = msg.twist.linear, msg.twist.angular
-        answer = self.core.command(
+        self.command(
             header_ns(msg), msg.header.frame_id, (lin.x, lin.y, lin.z), (ang.x, ang.y, ang.z)
         )
+
+    def command(
+        self,
+        stamp: int,
+        frame_id: str,
+        linear: tuple[float, float, float],
+        angular: tuple[float, float, float],
+    ) -> None:
+        """One Cartesian command (``cmd_topic``'s content): solved and published."""
+        self._last_cmd_arrival = time.monotonic()
+        self._halting = False
+        answer = self.core.command(stamp, frame_id, linear, angular)
         if answer.result is None:
             self._reject(str(answer.reason), answer.qdot)
             return
@@ -175,10 +186,11 @@ class IKNode(Node):
         self.core.warnings.clear()
         if T is None:
             return
-        msg = ee_pose_message(stamp, T, self.core.world_frame)
         if self.ee_pose_sink is not None:
-            self.ee_pose_sink(msg)  # the command path first: its answer is what the robot waits for
-        self._pub_pose.publish(msg)
+            # The command path first, before any message is built: its answer is what the robot
+            # waits for. The same floats the message carries.
+            self.ee_pose_sink(stamp, (float(T[0, 3]), float(T[1, 3]), float(T[2, 3])))
+        self._pub_pose.publish(ee_pose_message(stamp, T, self.core.world_frame))
 
     def _reject(self, reason: str, qdot: list[float] | None = None) -> None:
         """Log a refused input and answer it with a step towards rest (``qdot``: the one the

@@ -1,9 +1,9 @@
 """The driver contract's messages, built from a :class:`~fuzzypi_sim.state.WorldState`.
 
-One function per published thing: :func:`state_messages` (``/clock``, ``/torso/pose``,
-``/torso/twist``, ``/imu/torso``, ``/torso/angular_momentum``, ``/joint_states`` of one step, all
-stamped with the step's integer-ns stamp; the pose, twist and momentum also go to
-``/truth/torso/*``),
+One function per published thing: :func:`pose_message`, :func:`momentum_message`,
+:func:`joint_state_message`, :func:`imu_message`, :func:`twist_message` (a step's state topics
+beside its ``/clock``, all stamped with the step's integer-ns stamp; the pose, twist and momentum
+also go to ``/truth/torso/*``),
 :func:`support_messages` (``/support/cop``, ``/support/polygon``: the balance read-out of a plant
 that has one) and :func:`diagnostics_message` (``/diagnostics``). Frames and units are those of
 the top-level README's driver contract. :class:`StateTopics` publishes a step's messages.
@@ -12,7 +12,6 @@ the top-level README's driver contract. :class:`StateTopics` publishes a step's 
 from __future__ import annotations
 
 import time
-from typing import NamedTuple
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -36,60 +35,56 @@ from fuzzypi_sim.driver_core import DriverStatus
 from fuzzypi_sim.state import WorldState
 
 
-class StateMessages(NamedTuple):
-    """The messages of one step, in the order a driver publishes them (the clock first)."""
-
-    clock: Clock
-    pose: PoseStamped
-    imu: Imu
-    momentum: Vector3Stamped
-    joints: JointState
-    twist: TwistStamped
-
-
-def state_messages(
-    state: WorldState, stamp_ns: int, world_frame: str, base_link: str
-) -> StateMessages:
-    """The state topics of one step stamped ``stamp_ns``."""
-    s = state
-    t = set_stamp(Time(), stamp_ns)
-
+def pose_message(state: WorldState, t: Time, world_frame: str) -> PoseStamped:
+    """The torso's pose (world frame)."""
     pose = PoseStamped()
     pose.header.stamp, pose.header.frame_id = t, world_frame
-    pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (
-        float(v) for v in s.torso_position
-    )
-    o = pose.pose.orientation
-    o.x, o.y, o.z, o.w = (float(v) for v in s.torso_orientation)
+    p, o = pose.pose.position, pose.pose.orientation
+    p.x, p.y, p.z = (float(v) for v in state.torso_position)
+    o.x, o.y, o.z, o.w = (float(v) for v in state.torso_orientation)
+    return pose
 
-    imu = Imu()
-    imu.header.stamp, imu.header.frame_id = t, base_link
-    imu.orientation = pose.pose.orientation
-    w, a = imu.angular_velocity, imu.linear_acceleration
-    w.x, w.y, w.z = (float(v) for v in s.imu_angular_velocity)
-    a.x, a.y, a.z = (float(v) for v in s.imu_linear_acceleration)
 
+def momentum_message(state: WorldState, t: Time, world_frame: str) -> Vector3Stamped:
+    """The upper body's angular momentum: world-aligned axes (frame_id = the world frame), about
+    the torso origin."""
     momentum = Vector3Stamped()
-    # Axes are world-aligned (frame_id = world frame); the reference point is the torso origin.
     momentum.header.stamp, momentum.header.frame_id = t, world_frame
     v = momentum.vector
-    v.x, v.y, v.z = (float(x) for x in s.angular_momentum)
+    v.x, v.y, v.z = (float(x) for x in state.angular_momentum)
+    return momentum
 
+
+def joint_state_message(state: WorldState, t: Time) -> JointState:
+    joints = JointState()
+    joints.header.stamp = t
+    joints.name = list(state.joint_names)
+    joints.position = state.positions.tolist()
+    joints.velocity = state.velocities.tolist()
+    joints.effort = state.efforts.tolist()
+    return joints
+
+
+def imu_message(state: WorldState, t: Time, base_link: str, orientation) -> Imu:
+    """The torso IMU in ``base_link``; ``orientation``: the torso pose's (a Quaternion)."""
+    imu = Imu()
+    imu.header.stamp, imu.header.frame_id = t, base_link
+    imu.orientation = orientation
+    w, a = imu.angular_velocity, imu.linear_acceleration
+    w.x, w.y, w.z = (float(v) for v in state.imu_angular_velocity)
+    a.x, a.y, a.z = (float(v) for v in state.imu_linear_acceleration)
+    return imu
+
+
+def twist_message(state: WorldState, t: Time, world_frame: str) -> TwistStamped:
+    """The torso frame's origin velocity and angular velocity, both in world axes."""
     twist = TwistStamped()
-    # The torso frame's origin velocity and angular velocity, both in world axes.
     twist.header.stamp, twist.header.frame_id = t, world_frame
-    linear, angular = s.torso_twist
+    linear, angular = state.torso_twist
     tl, ta = twist.twist.linear, twist.twist.angular
     tl.x, tl.y, tl.z = (float(x) for x in linear)
     ta.x, ta.y, ta.z = (float(x) for x in angular)
-
-    joints = JointState()
-    joints.header.stamp = t
-    joints.name = list(s.joint_names)
-    joints.position = s.positions.tolist()
-    joints.velocity = s.velocities.tolist()
-    joints.effort = s.efforts.tolist()
-    return StateMessages(Clock(clock=t), pose, imu, momentum, joints, twist)
+    return twist
 
 
 def support_messages(
@@ -167,21 +162,27 @@ class StateTopics:
         )
 
     def publish(self, stamp_ns: int, state: WorldState) -> None:
-        m = state_messages(state, stamp_ns, self.world_frame, self.base_link)
         # The clock first (a recorder stamps with it), then what the controllers answer from
         # (the answer's latency starts here; the joints last, they complete a step's inputs),
-        # then the estimator's IMU, then the rest, while the controllers compute.
-        self.clock.publish(m.clock)
-        for pub, msg in ((self.pose, m.pose), (self.momentum, m.momentum)):
-            if pub is not None:
-                pub.publish(msg)
-        self.joints.publish(m.joints)
-        self.imu.publish(m.imu)
+        # then the estimator's IMU, then the rest, while the controllers compute. Each message
+        # is built just before it goes out: the controllers start on the first while the
+        # next is built.
+        t = set_stamp(Time(), stamp_ns)
+        self.clock.publish(Clock(clock=t))
+        pose = pose_message(state, t, self.world_frame)
+        if self.pose is not None:
+            self.pose.publish(pose)
+        momentum = momentum_message(state, t, self.world_frame)
+        if self.momentum is not None:
+            self.momentum.publish(momentum)
+        self.joints.publish(joint_state_message(state, t))
+        self.imu.publish(imu_message(state, t, self.base_link, pose.pose.orientation))
+        twist = twist_message(state, t, self.world_frame)
         if self.twist is not None:  # an IK input only with torso_compensation on
-            self.twist.publish(m.twist)
-        self.truth_pose.publish(m.pose)
-        self.truth_momentum.publish(m.momentum)
-        self.truth_twist.publish(m.twist)
+            self.twist.publish(twist)
+        self.truth_pose.publish(pose)
+        self.truth_momentum.publish(momentum)
+        self.truth_twist.publish(twist)
         support = support_messages(state, stamp_ns, self.world_frame)
         if support is not None:
             self.cop.publish(support[0])
