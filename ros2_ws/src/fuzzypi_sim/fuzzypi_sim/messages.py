@@ -1,9 +1,9 @@
 """The driver contract's messages, built from a :class:`~fuzzypi_sim.state.WorldState`.
 
-One function per published thing: :func:`pose_message`, :func:`momentum_message`,
-:func:`joint_state_message`, :func:`imu_message`, :func:`twist_message` (a step's state topics
-beside its ``/clock``, all stamped with the step's integer-ns stamp; the pose, twist and momentum
-also go to ``/truth/torso/*``),
+One function per published thing: :func:`clock_cdr`, :func:`pose_cdr`, :func:`momentum_cdr`,
+:class:`JointStateCdr` (what the controllers answer from, serialized here: its CDR bytes),
+:func:`imu_message`, :func:`twist_message` (a step's state topics, all stamped with the step's
+integer-ns stamp; the pose, twist and momentum also go to ``/truth/torso/*``),
 :func:`support_messages` (``/support/cop``, ``/support/polygon``: the balance read-out of a plant
 that has one) and :func:`diagnostics_message` (``/diagnostics``). Frames and units are those of
 the top-level README's driver contract. :class:`StateTopics` publishes a step's messages.
@@ -11,12 +11,14 @@ the top-level README's driver contract. :class:`StateTopics` publishes a step's 
 
 from __future__ import annotations
 
+import struct
 import time
 
+import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from fuzzypi_common.qos import contract_publisher
-from fuzzypi_common.stamps import set_stamp
+from fuzzypi_common.stamps import set_stamp, split_ns
 from geometry_msgs.msg import (
     Point32,
     PointStamped,
@@ -34,42 +36,103 @@ from sensor_msgs.msg import Imu, JointState
 from fuzzypi_sim.driver_core import DriverStatus
 from fuzzypi_sim.state import WorldState
 
-
-def pose_message(state: WorldState, t: Time, world_frame: str) -> PoseStamped:
-    """The torso's pose (world frame)."""
-    pose = PoseStamped()
-    pose.header.stamp, pose.header.frame_id = t, world_frame
-    p, o = pose.pose.position, pose.pose.orientation
-    p.x, p.y, p.z = (float(v) for v in state.torso_position)
-    o.x, o.y, o.z, o.w = (float(v) for v in state.torso_orientation)
-    return pose
-
-
-def momentum_message(state: WorldState, t: Time, world_frame: str) -> Vector3Stamped:
-    """The upper body's angular momentum: world-aligned axes (frame_id = the world frame), about
-    the torso origin."""
-    momentum = Vector3Stamped()
-    momentum.header.stamp, momentum.header.frame_id = t, world_frame
-    v = momentum.vector
-    v.x, v.y, v.z = (float(x) for x in state.angular_momentum)
-    return momentum
+# ---- the messages a controller answers from, serialized here --------------------------------
+# rclpy's publish() of a message object converts it field by field before the middleware
+# serializes it (JointState 8.5 us, PoseStamped 12 us, Clock 6 us here, the object's making
+# apart); publish() of bytes hands them on as they are (1.8-2.8 us). These build the bytes the
+# middleware would: plain CDR, little endian, behind its 4-byte encapsulation header (tests
+# compare them with rclpy.serialization.serialize_message's).
+CDR_LE = b'\x00\x01\x00\x00'
+_STAMP = struct.Struct('<iI')  # builtin_interfaces/Time: int32 sec, uint32 nanosec
+_POSE = struct.Struct('<7d')  # Point, Quaternion (xyzw)
+_VECTOR3 = struct.Struct('<3d')
 
 
-def joint_state_message(state: WorldState, t: Time) -> JointState:
-    joints = JointState()
-    joints.header.stamp = t
-    joints.name = list(state.joint_names)
-    joints.position = state.positions.tolist()
-    joints.velocity = state.velocities.tolist()
-    joints.effort = state.efforts.tolist()
-    return joints
+def _padding(offset: int, alignment: int) -> bytes:
+    """CDR aligns each primitive to its size, counted from the start of the data."""
+    return b'\0' * (-offset % alignment)
 
 
-def imu_message(state: WorldState, t: Time, base_link: str, orientation) -> Imu:
-    """The torso IMU in ``base_link``; ``orientation``: the torso pose's (a Quaternion)."""
+def _cdr_string(text: str, offset: int) -> tuple[bytes, int]:
+    """A CDR string at ``offset``: padding to 4, uint32 length with the NUL, the bytes, NUL;
+    and the offset after it."""
+    data = text.encode() + b'\0'
+    pad = _padding(offset, 4)
+    return pad + struct.pack('<I', len(data)) + data, offset + len(pad) + 4 + len(data)
+
+
+def clock_cdr(stamp_ns: int) -> bytes:
+    """``rosgraph_msgs/Clock`` of ``stamp_ns``."""
+    return CDR_LE + _STAMP.pack(*split_ns(stamp_ns))
+
+
+class StampedCdr:
+    """A message that starts with a ``std_msgs/Header`` of a fixed ``frame_id``: the header's
+    bytes after the stamp, up to the body's first field (aligned to ``body_alignment``)."""
+
+    def __init__(self, frame_id: str, body_alignment: int) -> None:
+        frame, end = _cdr_string(frame_id, _STAMP.size)
+        pad = _padding(end, body_alignment)
+        self._frame = frame + pad
+        self.body_offset = end + len(pad)  # where the body starts, from the start of the data
+
+    def __call__(self, stamp_ns: int, *body: bytes) -> bytes:
+        return b''.join((CDR_LE, _STAMP.pack(*split_ns(stamp_ns)), self._frame, *body))
+
+
+def pose_cdr(header: StampedCdr, stamp_ns: int, state: WorldState) -> bytes:
+    """``geometry_msgs/PoseStamped``: the torso's pose (world frame); ``header`` with
+    ``body_alignment`` 8."""
+    return header(stamp_ns, _POSE.pack(*state.torso_position, *state.torso_orientation))
+
+
+def momentum_cdr(header: StampedCdr, stamp_ns: int, state: WorldState) -> bytes:
+    """``geometry_msgs/Vector3Stamped``: the upper body's angular momentum, world-aligned axes
+    (frame_id = the world frame), about the torso origin."""
+    return header(stamp_ns, _VECTOR3.pack(*state.angular_momentum))
+
+
+class JointStateCdr:
+    """``sensor_msgs/JointState`` (frame_id empty) of the joints ``names``: the names' bytes
+    made once, each step's positions, velocities and efforts (one per name) put after them."""
+
+    def __init__(self, names: tuple[str, ...]) -> None:
+        self.names = names
+        self._header = StampedCdr('', 4)
+        offset = self._header.body_offset
+        parts = [struct.pack('<I', len(names))]
+        offset += 4
+        for name in names:
+            part, offset = _cdr_string(name, offset)
+            parts.append(part)
+        self._names = b''.join(parts)
+        # Before each of the three sequences of doubles: padding to 4, its length, padding to 8.
+        self._before: list[bytes] = []
+        for _ in range(3):
+            pad = _padding(offset, 4)
+            offset += len(pad) + 4
+            pad8 = _padding(offset, 8) if names else b''
+            offset += len(pad8) + 8 * len(names)
+            self._before.append(pad + struct.pack('<I', len(names)) + pad8)
+
+    def __call__(self, stamp_ns: int, state: WorldState) -> bytes:
+        (p, v, e), n = self._before, len(self.names)
+        arrays = [np.ascontiguousarray(a, dtype='<f8') for a in (state.positions, state.velocities,
+                  state.efforts)]  # fmt: skip
+        if any(a.shape != (n,) for a in arrays):
+            raise ValueError(
+                f'a joint state of {n} names with arrays of {[a.shape for a in arrays]}'
+            )
+        return self._header(stamp_ns, self._names, p, arrays[0].tobytes(), v, arrays[1].tobytes(),
+                            e, arrays[2].tobytes())  # fmt: skip
+
+
+def imu_message(state: WorldState, t: Time, base_link: str) -> Imu:
+    """The torso IMU in ``base_link`` (its orientation: the torso's, in the world)."""
     imu = Imu()
     imu.header.stamp, imu.header.frame_id = t, base_link
-    imu.orientation = orientation
+    o = imu.orientation
+    o.x, o.y, o.z, o.w = (float(v) for v in state.torso_orientation)
     w, a = imu.angular_velocity, imu.linear_acceleration
     w.x, w.y, w.z = (float(v) for v in state.imu_angular_velocity)
     a.x, a.y, a.z = (float(v) for v in state.imu_linear_acceleration)
@@ -135,6 +198,8 @@ class StateTopics:
 
     def __init__(self, node: Node, torso_state: str, world_frame: str, base_link: str) -> None:
         self.world_frame, self.base_link = world_frame, base_link
+        self._world_header = StampedCdr(world_frame, 8)  # PoseStamped, Vector3Stamped
+        self._joints_cdr: JointStateCdr | None = None
         self.clock = contract_publisher(node, Clock, '/clock')
         self.joints = contract_publisher(node, JointState, '/joint_states')
         self.imu = contract_publisher(node, Imu, '/imu/torso')
@@ -167,16 +232,18 @@ class StateTopics:
         # then the estimator's IMU, then the rest, while the controllers compute. Each message
         # is built just before it goes out: the controllers start on the first while the
         # next is built.
-        t = set_stamp(Time(), stamp_ns)
-        self.clock.publish(Clock(clock=t))
-        pose = pose_message(state, t, self.world_frame)
+        self.clock.publish(clock_cdr(stamp_ns))
+        pose = pose_cdr(self._world_header, stamp_ns, state)
         if self.pose is not None:
             self.pose.publish(pose)
-        momentum = momentum_message(state, t, self.world_frame)
+        momentum = momentum_cdr(self._world_header, stamp_ns, state)
         if self.momentum is not None:
             self.momentum.publish(momentum)
-        self.joints.publish(joint_state_message(state, t))
-        self.imu.publish(imu_message(state, t, self.base_link, pose.pose.orientation))
+        if self._joints_cdr is None or self._joints_cdr.names != tuple(state.joint_names):
+            self._joints_cdr = JointStateCdr(tuple(state.joint_names))
+        self.joints.publish(self._joints_cdr(stamp_ns, state))
+        t = set_stamp(Time(), stamp_ns)
+        self.imu.publish(imu_message(state, t, self.base_link))
         twist = twist_message(state, t, self.world_frame)
         if self.twist is not None:  # an IK input only with torso_compensation on
             self.twist.publish(twist)
