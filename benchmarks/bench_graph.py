@@ -1,7 +1,9 @@
 """The whole graph's speed (issue 7): sim seconds per wall second of the 10 s lockstep experiment,
 and CPU seconds per node, for one case (``mass_fuzzy_pi``: the 5 kg tool, Fuzzy-PI).
 
-Variants, each one real run measured in the same ``make bench`` (no number is carried over):
+Variants, each one real run measured in the same ``make bench`` (no number is carried over; the
+default graph (1) and ``arm_controllers`` with config/realtime.yaml ``REPEATS`` runs each, made
+in turn, their median shown with every run's rate: the machine's speed drifts between runs):
 
 1. the graph as scripts/run_experiment.sh runs it: every node its own process started with
    scripts/run_node.sh and the same params files, rclpy's ``SingleThreadedExecutor`` (the
@@ -55,6 +57,8 @@ RUN_TIMEOUT = 150.0  # wall s from step 0 to the end, whatever the progress
 STOP_WAIT = 5.0  # wall s per signal (SIGINT, SIGTERM, SIGKILL) when stopping a process
 GOAL_GRAPH = 'graph >= 3x real time'
 GOAL_BATCH = 'batch >= 10x'
+REPEATS = 3  # runs of each REPEATED variant, made in turn
+REPEATED = ('single', 'arm_controllers_events_fifo')  # today's graph, the realtime configuration
 RATE_UNIT = 'x real time'
 # rcutils' default line, spelled out so the stamps are there whatever the caller's environment.
 LOG_FORMAT = '[{severity}] [{time}] [{name}]: {message}'
@@ -220,6 +224,13 @@ def _watch(result: GraphRun, graph: Graph, sim_name: str, say) -> None:
             return
 
 
+def _median_run(runs: list[GraphRun]) -> GraphRun:
+    """The run of median rate (a failed run counts as the slowest); the lower middle of an
+    even count."""
+    ordered = sorted(runs, key=lambda r: r.rate if r.ok else -1.0)
+    return ordered[(len(ordered) - 1) // 2]
+
+
 def _last(progress: tuple) -> str:
     return progress[0] if progress else '0'
 
@@ -334,16 +345,27 @@ def run() -> list[BenchResult]:
         ('composed', 'composed sim+ik+fuzzy, single', composed_graph('single')),
         ('composed_events', 'composed sim+ik+fuzzy, events', composed_graph('events')),
     ]
-    for key, label, nodes in variants:
-        sim = 'composed' if key.startswith('composed') else 'sim_node'
-        say(f'[bench_graph] {label}: starting')
-        t = time.monotonic()
-        runs[key] = r = run_graph(label, nodes, sim, say)
-        say(
-            f'[bench_graph] {label}: '
-            + (f'{r.rate:.2f}x real time' if r.ok else f'FAILED: {r.note}')
-            + f' ({time.monotonic() - t:.1f} s)'
-        )
+    # Every variant once, then the default graph and the realtime configuration again, in turn,
+    # REPEATS times in all: this shared machine's speed drifts by tens of per cent within
+    # minutes, so the two compared are each shown as the median of runs made side by side.
+    repeated: dict[str, list[GraphRun]] = {k: [] for k in REPEATED}
+    rounds = [variants] + [[v for v in variants if v[0] in REPEATED]] * (REPEATS - 1)
+    for round_ in rounds:
+        for key, label, nodes in round_:
+            sim = 'composed' if key.startswith('composed') else 'sim_node'
+            say(f'[bench_graph] {label}: starting')
+            t = time.monotonic()
+            r = run_graph(label, nodes, sim, say)
+            say(
+                f'[bench_graph] {label}: '
+                + (f'{r.rate:.2f}x real time' if r.ok else f'FAILED: {r.note}')
+                + f' ({time.monotonic() - t:.1f} s)'
+            )
+            runs[key] = r
+            if key in repeated:
+                repeated[key].append(r)
+    for key, rs in repeated.items():
+        runs[key] = _median_run(rs)
 
     say('[bench_graph] batch simulate_case: starting')
     try:
@@ -360,6 +382,9 @@ def run() -> list[BenchResult]:
     def rate_row(key: str, name: str, extra: str = '') -> BenchResult:
         r = runs[key]
         note = f'{DURATION:g} s sim in {r.window:.2f} s wall' if r.ok else f'FAILED: {r.note}'
+        if key in repeated:
+            rates = ', '.join(f'{x.rate:.2f}x' if x.ok else 'failed' for x in repeated[key])
+            note = f'median of {len(repeated[key])} runs in turn ({rates}); that run: {note}'
         if 'null argument to internal routine' in r.note:
             note += (
                 " (rclpy 7.1's EventsExecutor cannot call a subscription callback taking the "
