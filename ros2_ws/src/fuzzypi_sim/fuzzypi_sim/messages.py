@@ -41,7 +41,7 @@ from fuzzypi_sim.state import WorldState
 # serializes it (JointState 8.5 us, PoseStamped 12 us, Clock 6 us here, the object's making
 # apart); publish() of bytes hands them on as they are (1.8-2.8 us). These build the bytes the
 # middleware would: plain CDR, little endian, behind its 4-byte encapsulation header (tests
-# compare them with rclpy.serialization.serialize_message's).
+# read them back with rclpy's deserializer, to the bit).
 CDR_LE = b'\x00\x01\x00\x00'
 _STAMP = struct.Struct('<iI')  # builtin_interfaces/Time: int32 sec, uint32 nanosec
 _POSE = struct.Struct('<7d')  # Point, Quaternion (xyzw)
