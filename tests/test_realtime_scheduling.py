@@ -157,3 +157,48 @@ def test_cpu_affinity_is_a_list_of_cpu_numbers():
     assert parse(ProcessParameters, {'cpu_affinity': [1, 0]}, ValueError).cpu_affinity == (1, 0)
     with pytest.raises(ValueError, match=r'cpu_affinity\[0\]'):
         parse(ProcessParameters, {'cpu_affinity': [-1]}, ValueError)
+
+
+UNION_CHILD = textwrap.dedent(
+    """
+    import json, os
+    import rclpy
+    from rclpy.parameter import Parameter
+    from fuzzypi_common.parameters import declare
+    from fuzzypi_common.realtime import ProcessParameters, configure_process_of
+    rclpy.init()
+    nodes = []
+    for name, priority, latency, cpus in NODES:
+        node = rclpy.create_node(name, parameter_overrides=[
+            Parameter('thread_priority', value=priority),
+            Parameter('cpu_wakeup_latency', value=latency),
+            Parameter('cpu_affinity', value=cpus)])
+        declare(node, ProcessParameters)
+        nodes.append(node)
+    configure_process_of(nodes, ValueError)
+    result = {'cpus': sorted(os.sched_getaffinity(0)),
+              'priority': os.sched_getparam(0).sched_priority,
+              'policy': os.sched_getscheduler(0), 'fifo': os.SCHED_FIFO}
+    for node in nodes:
+        node.destroy_node()
+    rclpy.shutdown()
+    print(json.dumps(result))
+    """
+)
+
+
+def test_a_process_of_several_nodes_takes_the_highest_priority_and_the_union_of_their_cpus():
+    allowed = sorted(os.sched_getaffinity(0))
+    if len(allowed) < 2:
+        pytest.skip('needs two CPUs this process may use')
+    first, second = allowed[0], allowed[-1]
+    nodes = [('union_a', 7, -1, [first]), ('union_b', 9, -1, [second])]
+    out = subprocess.run(
+        [sys.executable, '-c', UNION_CHILD.replace('NODES', repr(nodes))],
+        capture_output=True, text=True, timeout=60, env=os.environ.copy(), check=True,
+    )  # fmt: skip
+    child = json.loads(out.stdout.splitlines()[-1])
+    assert child['cpus'] == [first, second]
+    if child['policy'] == child['fifo']:  # else refused on this machine (the log says why)
+        assert child['priority'] == 9
+    assert 'realtime: ' in out.stderr + out.stdout
