@@ -56,10 +56,8 @@ def run_child(priority: int, affinity: tuple[int, ...] = (), named: bool = False
 
 
 def fifo_refused(child: dict, priority: int) -> bool:
-    return (
-        bool(child['problems'])
-        and f'SCHED_FIFO priority {priority} refused' in (child['problems'][0])
-    )
+    problems = child['problems']
+    return bool(problems) and f'SCHED_FIFO priority {priority} refused' in problems[0]
 
 
 def test_every_thread_runs_sched_fifo_at_the_priority_or_the_refusal_says_why():

@@ -5,10 +5,10 @@ executor thread and the middleware's receive threads are all on the path from a 
 command. The middleware's other threads keep the default scheduler (:data:`DEFAULT_SCHEDULED`):
 Fast DDS's asynchronous writer thread retries a busy writer's lock in a loop that never blocks
 (ros2/rmw_fastrtps#666); at the same SCHED_FIFO priority, on the one CPU of a pinned driver, it
-kept the thread that held the lock from ever running again: the driver stopped stepping and
-its process had to be killed. rmw_fastrtps publishes in the caller's thread (its default
-synchronous mode), so that thread is off the path anyway, as are the timed-event thread
-(heartbeats) and the shared-memory watchdog.
+can keep the thread that holds the lock from running (a driver was seen stopped, that thread at
+100 % of its CPU, until its process was killed). rmw_fastrtps publishes in the caller's thread
+(its default synchronous mode), so that thread is off the path anyway, as are the timed-event
+thread (heartbeats) and the shared-memory watchdog.
 
 Python adds a stall of its own: a full garbage collection walks every object the process made
 at start (the URDF, the model, numpy arrays), milliseconds on this machine; ``gc.freeze`` moves

@@ -116,15 +116,19 @@ class JointStateCdr:
             self._before.append(pad + struct.pack('<I', len(names)) + pad8)
 
     def __call__(self, stamp_ns: int, state: WorldState) -> bytes:
-        (p, v, e), n = self._before, len(self.names)
-        arrays = [np.ascontiguousarray(a, dtype='<f8') for a in (state.positions, state.velocities,
-                  state.efforts)]  # fmt: skip
+        arrays = [
+            np.ascontiguousarray(a, dtype='<f8')
+            for a in (state.positions, state.velocities, state.efforts)
+        ]
+        n = len(self.names)
         if any(a.shape != (n,) for a in arrays):
             raise ValueError(
                 f'a joint state of {n} names with arrays of {[a.shape for a in arrays]}'
             )
-        return self._header(stamp_ns, self._names, p, arrays[0].tobytes(), v, arrays[1].tobytes(),
-                            e, arrays[2].tobytes())  # fmt: skip
+        body = [self._names]
+        for before, a in zip(self._before, arrays, strict=True):
+            body += (before, a.tobytes())
+        return self._header(stamp_ns, *body)
 
 
 def imu_message(state: WorldState, t: Time, base_link: str) -> Imu:
