@@ -57,12 +57,15 @@ RUN_TIMEOUT = 150.0  # wall s from step 0 to the end, whatever the progress
 STOP_WAIT = 5.0  # wall s per signal (SIGINT, SIGTERM, SIGKILL) when stopping a process
 GOAL_GRAPH = 'graph >= 3x real time'
 GOAL_BATCH = 'batch >= 10x'
+GOAL_REALTIME_CONFIG = 2.0  # x real time in lockstep, with the recorder (issue "hold 250 Hz")
+CONTROL_PERIOD = 0.004  # s, config/robot.yaml
 REPEATS = 3  # runs of each REPEATED variant, made in turn
 REPEATED = ('single', 'arm_controllers_events_fifo')  # today's graph, the realtime configuration
 RATE_UNIT = 'x real time'
 # rcutils' default line, spelled out so the stamps are there whatever the caller's environment.
 LOG_FORMAT = '[{severity}] [{time}] [{name}]: {message}'
 STAMP = re.compile(r'^\[\w+\] \[(\d+\.\d+)\] \[[^\]]*\]: ')
+PLANT_STEP = re.compile(r'plant step p50 ([\d.]+) ms')  # sim_node's progress line
 
 
 def _params(*files: str) -> list[str]:
@@ -91,7 +94,12 @@ class GraphRun:
     window: float = 0.0  # wall s, step 0 -> finished
     cpu: dict[str, float] = field(default_factory=dict)  # per node over the window [s]
     cpu_total: dict[str, float] = field(default_factory=dict)  # per node, whole life [s]
+    plant_step_ms: float | None = None  # the sim's own step, p50 of its last progress line
     note: str = ''
+
+    @property
+    def period_ms(self) -> float:
+        return self.window / (DURATION / CONTROL_PERIOD) * 1e3
 
 
 def _stamp_of(log: str, needle: str) -> float | None:
@@ -200,6 +208,8 @@ def _watch(result: GraphRun, graph: Graph, sim_name: str, say) -> None:
             result.window = t1 - t0
             result.rate = DURATION / result.window
             result.cpu = {n: cpu1[n] - cpu0[n] for n in cpu0 if n in cpu1}
+            plant = PLANT_STEP.findall(log)
+            result.plant_step_ms = float(plant[-1]) if plant else None
             result.ok = sim.returncode in (0, None)
             if not result.ok:
                 result.note = f'{sim.name} exited with code {sim.returncode}'
@@ -320,6 +330,38 @@ def _batch(say=print) -> tuple[float, float, float, str]:
     return DURATION / wall, stepping, cpu, f'{steps} steps in {wall:.1f} s'
 
 
+def _plant_bound(r: GraphRun) -> list[BenchResult]:
+    """The realtime configuration's floor: the sim's plant step (physics and read-out) of the
+    same run, beside that run's whole lockstep step; whether the goal's step fits around it."""
+    if not (r.ok and r.plant_step_ms):
+        return []
+    goal_ms = CONTROL_PERIOD / GOAL_REALTIME_CONFIG * 1e3
+    rest = r.period_ms - r.plant_step_ms
+    if r.plant_step_ms >= goal_ms:
+        verdict = (
+            f'the plant alone takes more than a {GOAL_REALTIME_CONFIG:g}x step '
+            f'({goal_ms:.2f} ms): out of reach in this run, whatever the graph costs'
+        )
+    else:
+        verdict = (
+            f'a {GOAL_REALTIME_CONFIG:g}x step ({goal_ms:.2f} ms) leaves '
+            f'{goal_ms - r.plant_step_ms:.2f} ms for the rest, which took {rest:.2f} ms here'
+        )
+    return [
+        BenchResult(
+            "graph lockstep, config/realtime.yaml: the sim's plant step p50",
+            r.plant_step_ms,
+            'ms',
+            peer="that run's lockstep step (period)",
+            peer_value=r.period_ms,
+            note=(
+                f'the plant alone allows {CONTROL_PERIOD * 1e3 / r.plant_step_ms:.2f}x real time; '
+                f'{verdict}'
+            ),
+        )
+    ]
+
+
 def run() -> list[BenchResult]:
     say = print
     runs: dict[str, GraphRun] = {}
@@ -396,6 +438,11 @@ def run() -> list[BenchResult]:
             note += '; CPU/wall ' + ', '.join(
                 f'{n} {100 * c / r.window:.0f}%' for n, c in sorted(r.cpu.items())
             )
+        if r.ok and r.plant_step_ms is not None:
+            note += (
+                f"; the sim's plant step p50 {r.plant_step_ms:.2f} ms of a {r.period_ms:.2f} ms "
+                f'step'
+            )
         return BenchResult(
             name,
             r.rate if r.ok else 0.0,
@@ -454,6 +501,7 @@ def run() -> list[BenchResult]:
             ),
         ),
     ]
+    rows += _plant_bound(runs['arm_controllers_events_fifo'])
     # CPU per node over the lockstep window, beside the same node with the EventsExecutor.
     events = runs['events_ctl']
     for node, cpu in sorted(base.cpu.items()):

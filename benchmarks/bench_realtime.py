@@ -4,7 +4,8 @@ The paper's graph (5 kg, Fuzzy-PI, 10 s) with the sim in realtime mode, once wit
 and once without; the sim's own timing figures (``fuzzypi_sim.driver_core.TickTiming``, the last
 ``/diagnostics``-style progress line of its log): the achieved tick rate as a share of 250 Hz,
 the share of ticks stepped with a stale command (no answer to the previous state), and the
-latency from a state's publication to the first command after it. Goals (issue "hold 250 Hz"):
+latency from a state's publication to the first command after it; and the plant's own step
+(physics and read-out), which no graph can be faster than. Goals (issue "hold 250 Hz"):
 rate >= 0.99, fresh >= 99.5 %, latency p99 < 2 ms, with the recorder. Each run's peer is the
 other variant, measured in the same `make bench` run.
 """
@@ -24,7 +25,7 @@ DURATION = 10.0
 RATE_HZ = 250.0
 PROGRESS = re.compile(
     r'sim_time=(?P<t>[\d.]+) .* ticks (?P<hz>[\d.]+) Hz stale=(?P<stale>\d+) latency p50 '
-    r'(?P<p50>[\d.na]+) ms p99 (?P<p99>[\d.na]+) ms'
+    r'(?P<p50>[\d.na]+) ms p99 (?P<p99>[\d.na]+) ms plant step p50 (?P<plant>[\d.na]+) ms'
 )
 
 
@@ -142,6 +143,7 @@ def _run(conf: Configuration, say=print) -> dict:
         'fresh_share': 1.0 - int(line['stale']) / max(ticks, 1.0),
         'p50_ms': float(line['p50']),
         'p99_ms': float(line['p99']),
+        'plant_step_ms': float(line['plant']),
         'cpu_ms': cpu_ms,
     }
 
@@ -168,6 +170,10 @@ def run() -> list[BenchResult]:
                 goal if conf.recorder else '',
             ))  # fmt: skip
     for conf, figures in results.items():
+        rows.append(BenchResult(
+            f"realtime, {conf.label}: the sim's plant step p50", figures['plant_step_ms'], 'ms',
+            note=f'physics and read-out, of a {1e3 / RATE_HZ:g} ms tick: the floor of any graph',
+        ))  # fmt: skip
         for node, ms in sorted(figures['cpu_ms'].items()):
             rows.append(BenchResult(
                 f'realtime, {conf.label}: CPU of {node} per tick', ms, 'ms',

@@ -206,6 +206,35 @@ def test_tick_timing_counts_stale_steps_and_measures_latency():
     assert s['latency_p50_ms'] == '1.50' and s['latency_max_ms'] == '1.50'
 
 
+def test_the_plant_step_is_timed_alone_and_reported_in_status_and_progress(arm, monkeypatch):
+    """Only the plant's step is timed (not the publishing around it): a plant that takes
+    1.25 ms of a fake clock, and a publisher that takes 1 ms of it, give 1.25 ms."""
+    import fuzzypi_sim.driver_core as driver_core
+
+    clock = [0.0]
+    monkeypatch.setattr(driver_core.time, 'perf_counter', lambda: clock[0])
+    core, out = make_core(arm)
+    plant_step, publish = arm.step, out.publish_state
+
+    def slow_step(velocities):
+        clock[0] += 0.00125
+        return plant_step(velocities)
+
+    def slow_publish(stamp_ns, state):
+        clock[0] += 0.001
+        publish(stamp_ns, state)
+
+    monkeypatch.setattr(arm, 'step', slow_step)
+    monkeypatch.setattr(out, 'publish_state', slow_publish)
+    assert core.status().values['plant_step_p50_ms'] == 'nan'  # no step yet
+    started(core)
+    for _ in range(250):  # one sim second: one progress line
+        core.on_command([0.0] * 7)
+    values = core.status().values
+    assert values['plant_step_p50_ms'] == '1.25' and values['plant_step_p99_ms'] == '1.25'
+    assert 'plant step p50 1.25 ms p99 1.25 ms' in out.text()
+
+
 def test_a_state_published_before_its_answer_arrived_counts_the_first_command_only():
     from fuzzypi_sim.driver_core import TickTiming
 

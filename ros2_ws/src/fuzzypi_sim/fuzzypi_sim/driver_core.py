@@ -108,13 +108,15 @@ class TickTiming:
     """What the robot's clock sees of the graph (issue "hold 250 Hz"): the rate it steps at,
     the steps taken without an answer to the state before (a stale command), and the latency
     from publishing a state to the first command after it. Wall clock (the DDS reception stamps'
-    system clock); the last ``window`` steps."""
+    system clock); the last ``window`` steps. Beside them the plant's own step (physics and
+    read-out, wall time): what no graph can be faster than, in lockstep or against the clock."""
 
     window: int = 2500
     ticks: int = 0
     stale: int = 0
     _tick_times: deque = field(default_factory=deque)  # monotonic s of the last steps
     _latency_ms: deque = field(default_factory=deque)
+    _plant_step_ms: deque = field(default_factory=deque)
     _published_ns: int = 0
     _answered: bool = True
 
@@ -133,24 +135,30 @@ class TickTiming:
         self.ticks += 1
         _push(self._tick_times, now, self.window)
 
+    def stepped(self, seconds: float) -> None:
+        """The plant took ``seconds`` for one step."""
+        _push(self._plant_step_ms, seconds * 1e3, self.window)
+
     def rate_hz(self) -> float:
         t = self._tick_times
         return (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 and t[-1] > t[0] else 0.0
 
     def summary(self) -> dict[str, str]:
-        lat = sorted(self._latency_ms)
-
-        def pct(q: float) -> str:
-            return f'{lat[min(len(lat) - 1, int(q * len(lat)))]:.2f}' if lat else 'nan'
-
+        lat, plant = sorted(self._latency_ms), sorted(self._plant_step_ms)
         return {
             'tick_rate_hz': f'{self.rate_hz():.1f}',
             'ticks': str(self.ticks),
             'stale_ticks': str(self.stale),
-            'latency_p50_ms': pct(0.5),
-            'latency_p99_ms': pct(0.99),
+            'latency_p50_ms': _percentile(lat, 0.5),
+            'latency_p99_ms': _percentile(lat, 0.99),
             'latency_max_ms': f'{lat[-1]:.2f}' if lat else 'nan',
+            'plant_step_p50_ms': _percentile(plant, 0.5),
+            'plant_step_p99_ms': _percentile(plant, 0.99),
         }
+
+
+def _percentile(ordered: list[float], q: float) -> str:
+    return f'{ordered[min(len(ordered) - 1, int(q * len(ordered)))]:.2f}' if ordered else 'nan'
 
 
 def _push(buffer: deque, value: float, window: int) -> None:
@@ -327,7 +335,9 @@ class DriverCore:
         if self.fallen or self.exit_code is not None:
             return
         self.timing.tick(time.monotonic())
+        started = time.perf_counter()
         self.state = self.plant.step(velocities)
+        self.timing.stepped(time.perf_counter() - started)
         step = self.step
         if step % self._steps_per_s == 0:
             self._log_progress(step)
@@ -368,7 +378,8 @@ class DriverCore:
             f'sim_time={step * self.params.control_period:.3f} rtf={rtf:.2f} '
             f'commands {self.counters.summary()} ticks {t["tick_rate_hz"]} Hz '
             f'stale={t["stale_ticks"]} latency p50 {t["latency_p50_ms"]} ms '
-            f'p99 {t["latency_p99_ms"]} ms'
+            f'p99 {t["latency_p99_ms"]} ms plant step p50 {t["plant_step_p50_ms"]} ms '
+            f'p99 {t["plant_step_p99_ms"]} ms'
         )
 
     def publish_state(self, await_answer: bool = True) -> None:
