@@ -47,7 +47,9 @@ def test_counters_sum_up_by_verdict():
         counters.count(verdict)
     counters.unexpected += 1
     assert counters.rejected == 2
-    assert counters.summary() == 'ok=2 clamped=0 wrong_length=1 non_finite=1 unexpected=1'
+    assert (
+        counters.summary() == 'ok=2 clamped=0 wrong_length=1 non_finite=1 malformed=0 unexpected=1'
+    )
 
 
 def test_watchdog_expires_after_the_timeout_since_the_last_arrival():

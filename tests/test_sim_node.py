@@ -23,6 +23,7 @@ from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from graph import NodeProcess, wait_until
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
@@ -94,13 +95,17 @@ class Peer:
             if command is not None:
                 self.send(command)
 
-    def send(self, values: list[float]) -> None:
+    def send(self, values: list[float] | bytes) -> None:
+        """A command; bytes: published as they are (a message's serialized form, or not)."""
         # Our publisher may not have matched the driver's subscription yet when the first state
         # arrives (discovery is not symmetric in time); wait for it, as a real controller should.
         deadline = time.monotonic() + 5.0
         while self.pub.get_subscription_count() < 1 and time.monotonic() < deadline:
             time.sleep(0.005)
-        self.pub.publish(Float64MultiArray(data=[float(v) for v in values]))
+        if isinstance(values, bytes):
+            self.pub.publish(values)
+        else:
+            self.pub.publish(Float64MultiArray(data=[float(v) for v in values]))
 
     def spin_until(self, predicate: Callable[[], bool], timeout: float, what: str) -> None:
         deadline = time.monotonic() + timeout
@@ -182,11 +187,13 @@ def test_two_lockstep_runs_are_bit_identical_and_equal_the_in_process_world():
 
 def test_bad_commands_are_rejected_counted_and_still_answer_the_step():
     bad = {
+        1: serialize_message(Float64MultiArray(data=[1.0] * 7))[:-9],  # truncated bytes
         2: [0.0] * 6,  # wrong length
         3: [0.0] * 8,
         4: [math.nan] + [0.0] * 6,  # non-finite
         5: [0.0, math.inf, 0.0, 0.0, 0.0, 0.0, 0.0],
-        6: [0.0, 0.0, 0.0, -100.0, 0.0, 0.0, 0.0],  # beyond the elbow's 3 rad/s: clamped
+        6: b'\x00\x01\x00\x00' + b'\xff' * 12,  # a garbled sequence length
+        7: [0.0, 0.0, 0.0, -100.0, 0.0, 0.0, 0.0],  # beyond the elbow's 3 rad/s: clamped
     }
 
     def policy(step: int):  # (a second answer: the late-answer and diagnostics tests)
@@ -202,10 +209,11 @@ def test_bad_commands_are_rejected_counted_and_still_answer_the_step():
     assert peer.steps() == list(range(51))  # every rejected command still answered its step
     elbow = peer.joint_states[0].name.index('r_elbow_pitch')
     arm = [peer.joint_states[0].name.index(j) for j in ARM_JOINTS]
-    for step in (3, 4, 5, 6):  # states after rejected commands: the arm held still
+    for step in range(2, 8):  # states after rejected commands: the arm held still
         assert np.abs(np.array(peer.joint_states[step].velocity)[arm]).max() < 0.05
-    assert -3.05 < peer.joint_states[7].velocity[elbow] < -1.0  # clamped to the 3 rad/s limit
-    assert 'wrong_length=2 non_finite=2' in log and 'clamped=1' in log
+    assert -3.05 < peer.joint_states[8].velocity[elbow] < -1.0  # clamped to the 3 rad/s limit
+    assert 'wrong_length=2 non_finite=2 malformed=2' in log and 'clamped=1' in log
+    assert 'malformed message: a sequence of 7 at byte 12 runs past the end' in log
     assert 'unexpected=0' in log
     assert 'rejected arm command' in log
 

@@ -107,8 +107,9 @@ def contract_publisher(node: Node, msg_type, topic: str):
     return node.create_publisher(msg_type, topic, CONTRACT_QOS, event_callbacks=NO_PUBLISHER_EVENTS)
 
 
-def contract_subscription(node: Node, msg_type, topic: str, callback):
-    """A subscription of the 250 Hz path: CONTRACT_QOS, no per-endpoint event handlers."""
+def contract_subscription(node: Node, msg_type, topic: str, callback, *, raw: bool = False):
+    """A subscription of the 250 Hz path: CONTRACT_QOS, no per-endpoint event handlers;
+    ``raw``: the callback gets the serialized bytes (read with fuzzypi_common.cdr)."""
     return node.create_subscription(
-        msg_type, topic, callback, CONTRACT_QOS, event_callbacks=NO_SUBSCRIPTION_EVENTS
+        msg_type, topic, callback, CONTRACT_QOS, event_callbacks=NO_SUBSCRIPTION_EVENTS, raw=raw
     )

@@ -3,7 +3,8 @@
 A command is one velocity per arm joint [rad/s], in the order of the ``arm_joints`` parameter,
 exactly what a ros2_control JointGroupVelocityController takes. :func:`check_command` decides
 what a driver does with one: apply it, clamp it to the joints' velocity limits, or reject it
-(wrong length, NaN or inf) and hold the arm still instead.
+(wrong length, NaN or inf, or bytes that are no message: :func:`malformed_command`) and hold the
+arm still instead.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ class Verdict(IntEnum):
     CLAMPED = 1  # some element beyond its joint's velocity limit, clamped to the limit
     WRONG_LENGTH = 2  # rejected: not one value per arm joint
     NON_FINITE = 3  # rejected: NaN or inf in it
+    MALFORMED = 4  # rejected: bytes that are no Float64MultiArray
 
     @property
     def rejected(self) -> bool:
@@ -58,6 +60,11 @@ def check_command(values: Sequence[float], velocity_limits: Sequence[float]) -> 
         over = [i for i in range(n) if clamped[i] != q_dot[i]]
         return CommandCheck(clamped, Verdict.CLAMPED, f'clamped to velocity limits at {over}')
     return CommandCheck(q_dot, Verdict.OK)
+
+
+def malformed_command(reason: str, n: int) -> CommandCheck:
+    """The check of bytes that did not parse (``reason``) for an arm of ``n`` joints."""
+    return CommandCheck(np.zeros(n), Verdict.MALFORMED, f'malformed message: {reason}')
 
 
 @dataclass

@@ -18,6 +18,7 @@ from collections.abc import Callable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from fuzzypi_common.cdr import CdrError, UnsupportedEncodingError, float64_multi_array
 from fuzzypi_common.parameters import declare
 from fuzzypi_common.qos import QosWatch, contract_subscription
 from fuzzypi_common.realtime import ProcessParameters, configure_process_of
@@ -26,6 +27,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerGuardCondition
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -62,8 +64,10 @@ class DriverNode(Node):
 
         self.topics = StateTopics(self, params.torso_state, params.world_frame, params.base_link)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        # As bytes, read by fuzzypi_common.cdr: half the cost of rclpy's conversion, on the path
+        # every step's answer takes.
         self._sub_cmd = contract_subscription(
-            self, Float64MultiArray, COMMAND_TOPIC, self._on_command
+            self, Float64MultiArray, COMMAND_TOPIC, self._on_command, raw=True
         )
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.qos_watch = QosWatch(self)
@@ -135,9 +139,16 @@ class DriverNode(Node):
                 return
             self._on_command(*taken)
 
-    def _on_command(self, msg: Float64MultiArray, info: dict) -> None:
+    def _on_command(self, data: bytes, info: dict) -> None:
         received = info.get('received_timestamp', 0) if isinstance(info, dict) else 0
-        self.core.on_command(msg.data, received)
+        try:
+            values = float64_multi_array(data)
+        except UnsupportedEncodingError:  # not plain CDR: what the middleware itself reads
+            values = deserialize_message(data, Float64MultiArray).data
+        except CdrError as exc:
+            self.core.on_command((), received, malformed=str(exc))
+            return
+        self.core.on_command(values, received)
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         response.message = self.core.reset()

@@ -16,8 +16,9 @@ Timing modes (``DriverParams.mode``):
 * ``realtime``: step every ``control_period`` of wall time with the latest valid command; the
   watchdog zeroes the arm when no valid command *arrived* for ``command_timeout`` s (0 = off).
 
-Bad commands (wrong length, NaN/inf) are rejected and counted, and the arm gets zero velocity
-(in lockstep that still answers the step); over-limit values are clamped and counted.
+Bad commands (wrong length, NaN/inf, bytes that do not parse) are rejected and counted, and the
+arm gets zero velocity (in lockstep that still answers the step); over-limit values are clamped
+and counted.
 
 Stamps are integer nanoseconds (:mod:`fuzzypi_common.stamps`); a reset keeps them increasing.
 """
@@ -34,7 +35,13 @@ from typing import Any, Protocol
 import numpy as np
 from fuzzypi_common.stamps import period_ns
 
-from fuzzypi_sim.commands import CommandCounters, CommandWatchdog, Verdict, check_command
+from fuzzypi_sim.commands import (
+    CommandCounters,
+    CommandWatchdog,
+    Verdict,
+    check_command,
+    malformed_command,
+)
 from fuzzypi_sim.errors import SimConfigError
 from fuzzypi_sim.state import Plant, WorldState
 
@@ -263,9 +270,11 @@ class DriverCore:
         self.publish_state()
 
     # ---- commands -----------------------------------------------------------------------------
-    def on_command(self, values: Sequence[float], received_ns: int = 0) -> None:
+    def on_command(
+        self, values: Sequence[float], received_ns: int = 0, malformed: str = ''
+    ) -> None:
         """One command; ``received_ns``: the middleware's reception time (system clock), 0 if
-        unknown."""
+        unknown; ``malformed``: why the message's bytes did not parse (``values`` then unused)."""
         arrival = time.monotonic()
         self.timing.command(received_ns or time.time_ns())
         # A command the middleware received before the awaited state was even published cannot
@@ -288,7 +297,10 @@ class DriverCore:
                 throttle_duration_sec=1.0,
             )
             return
-        check = check_command(values, self.limits)
+        if malformed:
+            check = malformed_command(malformed, len(self.limits))
+        else:
+            check = check_command(values, self.limits)
         self.counters.count(check.verdict)
         if check.verdict != Verdict.OK:
             self._log.warning(

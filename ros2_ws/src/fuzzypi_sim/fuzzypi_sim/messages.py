@@ -17,6 +17,7 @@ import time
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from fuzzypi_common.cdr import HEADER_LE, STAMP, padding, string_bytes
 from fuzzypi_common.qos import contract_publisher
 from fuzzypi_common.stamps import set_stamp, split_ns
 from geometry_msgs.msg import (
@@ -40,30 +41,15 @@ from fuzzypi_sim.state import WorldState
 # rclpy's publish() of a message object converts it field by field before the middleware
 # serializes it (JointState 8.5 us, PoseStamped 12 us, Clock 6 us here, the object's making
 # apart); publish() of bytes hands them on as they are (1.8-2.8 us). These build the bytes the
-# middleware would: plain CDR, little endian, behind its 4-byte encapsulation header (tests
-# read them back with rclpy's deserializer, to the bit).
-CDR_LE = b'\x00\x01\x00\x00'
-_STAMP = struct.Struct('<iI')  # builtin_interfaces/Time: int32 sec, uint32 nanosec
+# middleware would (fuzzypi_common.cdr; tests read them back with rclpy's deserializer, to the
+# bit).
 _POSE = struct.Struct('<7d')  # Point, Quaternion (xyzw)
 _VECTOR3 = struct.Struct('<3d')
 
 
-def _padding(offset: int, alignment: int) -> bytes:
-    """CDR aligns each primitive to its size, counted from the start of the data."""
-    return b'\0' * (-offset % alignment)
-
-
-def _cdr_string(text: str, offset: int) -> tuple[bytes, int]:
-    """A CDR string at ``offset``: padding to 4, uint32 length with the NUL, the bytes, NUL;
-    and the offset after it."""
-    data = text.encode() + b'\0'
-    pad = _padding(offset, 4)
-    return pad + struct.pack('<I', len(data)) + data, offset + len(pad) + 4 + len(data)
-
-
 def clock_cdr(stamp_ns: int) -> bytes:
     """``rosgraph_msgs/Clock`` of ``stamp_ns``."""
-    return CDR_LE + _STAMP.pack(*split_ns(stamp_ns))
+    return HEADER_LE + STAMP.pack(*split_ns(stamp_ns))
 
 
 class StampedCdr:
@@ -71,13 +57,13 @@ class StampedCdr:
     bytes after the stamp, up to the body's first field (aligned to ``body_alignment``)."""
 
     def __init__(self, frame_id: str, body_alignment: int) -> None:
-        frame, end = _cdr_string(frame_id, _STAMP.size)
-        pad = _padding(end, body_alignment)
+        frame, end = string_bytes(frame_id, STAMP.size)
+        pad = padding(end, body_alignment)
         self._frame = frame + pad
         self.body_offset = end + len(pad)  # where the body starts, from the start of the data
 
     def __call__(self, stamp_ns: int, *body: bytes) -> bytes:
-        return b''.join((CDR_LE, _STAMP.pack(*split_ns(stamp_ns)), self._frame, *body))
+        return b''.join((HEADER_LE, STAMP.pack(*split_ns(stamp_ns)), self._frame, *body))
 
 
 def pose_cdr(header: StampedCdr, stamp_ns: int, state: WorldState) -> bytes:
@@ -103,15 +89,15 @@ class JointStateCdr:
         parts = [struct.pack('<I', len(names))]
         offset += 4
         for name in names:
-            part, offset = _cdr_string(name, offset)
+            part, offset = string_bytes(name, offset)
             parts.append(part)
         self._names = b''.join(parts)
         # Before each of the three sequences of doubles: padding to 4, its length, padding to 8.
         self._before: list[bytes] = []
         for _ in range(3):
-            pad = _padding(offset, 4)
+            pad = padding(offset, 4)
             offset += len(pad) + 4
-            pad8 = _padding(offset, 8) if names else b''
+            pad8 = padding(offset, 8) if names else b''
             offset += len(pad8) + 8 * len(names)
             self._before.append(pad + struct.pack('<I', len(names)) + pad8)
 
