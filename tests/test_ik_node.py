@@ -19,6 +19,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Int8
 
@@ -250,6 +251,26 @@ def test_size_mismatch_is_rejected_with_zero(graph):
     js.position = [0.0] * 6
     probe.pub_js.publish(js)
     assert probe.next_cmd(before) == [0.0] * 7
+
+
+def test_joint_state_bytes_that_do_not_parse_are_rejected_with_zero(graph):
+    probe, node = graph
+    probe.send_state(80)
+    probe.ee_at(80)
+    js = JointState(name=list(JOINTS), position=[0.0] * 7)
+    probe.stamp(js, 81)
+    truncated, garbled = serialize_message(js)[:-20], b'\x00\x01\x00\x00' + b'\xff' * 16
+    deadline = time.monotonic() + 5.0
+    while True:  # the node's log is throttled (1 s): until a rejection of ours is in it
+        for data in (truncated, garbled):
+            before = probe.n_cmds()
+            probe.pub_js.publish(data)
+            assert probe.next_cmd(before) == [0.0] * 7  # answered towards rest
+        if 'malformed joint state' in node.output() or time.monotonic() > deadline:
+            break
+        time.sleep(0.3)
+    assert 'malformed joint state' in node.output()
+    assert node.alive()
 
 
 def test_command_in_a_foreign_frame_is_rejected_with_zero(graph):

@@ -20,6 +20,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+from fuzzypi_common.cdr import CdrError, JointStateReader, UnsupportedEncodingError
 from fuzzypi_common.parameters import RobotParameters, parse
 from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
 from fuzzypi_common.realtime import ProcessParameters
@@ -27,6 +28,7 @@ from fuzzypi_common.stamps import header_ns
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Int8
 
@@ -81,7 +83,10 @@ class IKNode(Node):
         self._effective = EffectiveParameters(self)
         self._documents = {'urdf_path': urdf}
         self._effective.publish(self.values, self._documents)
-        contract_subscription(self, JointState, '/joint_states', self._on_joint_state)
+        # As bytes, read by fuzzypi_common.cdr: a third of rclpy's cost for 31 joints, on the
+        # path every step's answer takes.
+        self._read_joint_state = JointStateReader()
+        contract_subscription(self, JointState, '/joint_states', self._on_joint_state, raw=True)
         contract_subscription(self, PoseStamped, '/torso/pose', self._on_torso_pose)
         if not in_process_commands:
             contract_subscription(self, TwistStamped, own.cmd_topic, self.on_command)
@@ -120,33 +125,44 @@ class IKNode(Node):
             self._effective.publish(self.values, self._documents)
         return result
 
-    def _on_joint_state(self, msg: JointState) -> None:
-        self._state_input(self.core.joint_state, msg, msg.name, msg.position)
+    def _on_joint_state(self, data: bytes) -> None:
+        try:
+            stamp, _, names, positions, _, _ = self._read_joint_state(data)
+        except UnsupportedEncodingError:  # not plain CDR: what the middleware itself reads
+            msg = deserialize_message(data, JointState)
+            stamp, names, positions = header_ns(msg), msg.name, msg.position
+        except CdrError as exc:
+            reason = f'malformed joint state: {exc}'
+            self.core.rejected[reason] += 1
+            self._reject(reason)
+            return
+        self._state_input(self.core.joint_state, stamp, names, positions)
 
     def _on_torso_pose(self, msg: PoseStamped) -> None:
         p, o = msg.pose.position, msg.pose.orientation
         pose = ((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
-        self._state_input(self.core.torso_pose, msg, msg.header.frame_id, *pose)
+        self._state_input(self.core.torso_pose, header_ns(msg), msg.header.frame_id, *pose)
 
     def _on_torso_twist(self, msg: TwistStamped) -> None:
         v, w = msg.twist.linear, msg.twist.angular
-        self._state_input(
-            self.core.torso_twist, msg, msg.header.frame_id, (v.x, v.y, v.z), (w.x, w.y, w.z)
-        )
+        frame = msg.header.frame_id
+        twist = ((v.x, v.y, v.z), (w.x, w.y, w.z))
+        self._state_input(self.core.torso_twist, header_ns(msg), frame, *twist)
 
     def _on_torso_momentum(self, msg: Vector3Stamped) -> None:
         h = msg.vector
-        self._state_input(self.core.torso_momentum, msg, msg.header.frame_id, (h.x, h.y, h.z))
+        frame = msg.header.frame_id
+        self._state_input(self.core.torso_momentum, header_ns(msg), frame, (h.x, h.y, h.z))
 
-    def _state_input(self, arrive, msg, *values) -> None:
-        """One input of a step to the core (``arrive(stamp, *values)``); a step's ``/ee/pose``
-        once its inputs are all in, or the refusal answered."""
+    def _state_input(self, arrive, stamp: int, *values) -> None:
+        """One input of step ``stamp`` to the core (``arrive(stamp, *values)``); the step's
+        ``/ee/pose`` once its inputs are all in, or the refusal answered."""
         try:
-            T = arrive(header_ns(msg), *values)
+            T = arrive(stamp, *values)
         except RejectedInputError as exc:
             self._reject(str(exc))
             return
-        self._publish_ee_pose(header_ns(msg), T)
+        self._publish_ee_pose(stamp, T)
 
     def on_command(self, msg: TwistStamped) -> None:
         lin, ang = msg.twist.linear, msg.twist.angular
