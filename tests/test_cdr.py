@@ -16,8 +16,10 @@ from fuzzypi_common.cdr import (
     JointStateReader,
     UnsupportedEncodingError,
     float64_multi_array,
+    stamped_float64s,
 )
 from fuzzypi_common.stamps import header_ns, set_stamp
+from geometry_msgs.msg import PoseStamped, Vector3Stamped
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -77,6 +79,25 @@ def test_float64_multi_array_reads_the_data_past_any_layout(labels, n):
     ]
     msg.layout.data_offset = 3
     assert same_floats(float64_multi_array(serialize_message(msg)), msg.data)
+
+
+@pytest.mark.parametrize('frame', ['', 'w', 'wo', 'wor', 'world', 'world_frame'])
+def test_stamped_poses_and_vectors_read_back_as_rclpy_wrote_them(frame):
+    rng = np.random.default_rng(len(frame))
+    pose, vector = PoseStamped(), Vector3Stamped()
+    for msg in (pose, vector):
+        set_stamp(msg.header.stamp, 987_654_321_000 + len(frame))
+        msg.header.frame_id = frame
+    p, o, v = pose.pose.position, pose.pose.orientation, vector.vector
+    p.x, p.y, p.z, o.x, o.y, o.z, o.w = rng.normal(size=7).tolist()
+    v.x, v.y, v.z = rng.normal(size=3).tolist()
+    got = stamped_float64s(serialize_message(pose), 7)
+    assert got[:2] == (header_ns(pose), frame)
+    assert same_floats(got[2], [p.x, p.y, p.z, o.x, o.y, o.z, o.w])
+    got = stamped_float64s(serialize_message(vector), 3)
+    assert got[:2] == (header_ns(vector), frame) and same_floats(got[2], [v.x, v.y, v.z])
+    with pytest.raises(CdrError):
+        stamped_float64s(serialize_message(vector)[:-8], 3)
 
 
 def test_big_endian_cdr_is_read_too():

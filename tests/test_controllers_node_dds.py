@@ -133,11 +133,16 @@ def test_paired_inputs_get_one_answer_per_step_with_the_step_stamp(ros):
             # Half a step (no partner yet) is not answered.
             driver.send(41, pos, mom, only='mom')
             driver.spin(0.5)
+            # Momentum bytes that do not parse: no stamp to answer, counted; the next step is.
+            driver.mom_pub.publish(b'\x00\x01\x00\x00' + b'\xff' * 8)
+            driver.spin(0.3)
+            driver.send(42, pos, mom)
+            driver.wait_answers(43)
             assert proc.alive(), proc.output()
         cmds, states = driver.cmds, driver.states
-        assert [stamp_k(c) for c in cmds] == [*range(40), 39, 40]
-        assert [stamp_k(s) for s in states] == [*range(40), 39, 40]
-        assert [stamp_k(t) for t in driver.targets] == [*range(40), 39, 40]
+        assert [stamp_k(c) for c in cmds] == [*range(40), 39, 40, 42]
+        assert [stamp_k(s) for s in states] == [*range(40), 39, 40, 42]
+        assert [stamp_k(t) for t in driver.targets] == [*range(40), 39, 40, 42]
         for cmd, exp in zip(cmds[:41], expected, strict=True):
             v = (cmd.twist.linear.x, cmd.twist.linear.y, cmd.twist.linear.z)
             assert v == tuple(exp.velocity)  # bit-identical to the in-process core
@@ -156,6 +161,7 @@ def test_paired_inputs_get_one_answer_per_step_with_the_step_stamp(ros):
         assert s.trajectory_time == pytest.approx(20 * DT)
         assert states[40].rejected_inputs == 0
         assert states[41].rejected_inputs == 3  # the older step's 2 inputs, then the NaN pair
+        assert states[42].rejected_inputs == 5  # and the unparsed momentum, step 41's half
     finally:
         driver.close()
 

@@ -260,11 +260,16 @@ def test_joint_state_bytes_that_do_not_parse_are_rejected_with_zero(graph):
     js = JointState(name=list(JOINTS), position=[0.0] * 7)
     probe.stamp(js, 81)
     truncated, garbled = serialize_message(js)[:-20], b'\x00\x01\x00\x00' + b'\xff' * 16
+    pose = serialize_message(PoseStamped())[:-1]  # one byte short
     deadline = time.monotonic() + 5.0
     while True:  # the node's log is throttled (1 s): until a rejection of ours is in it
-        for data in (truncated, garbled):
+        for pub, data in (
+            (probe.pub_js, truncated),
+            (probe.pub_js, garbled),
+            (probe.pub_pose, pose),
+        ):
             before = probe.n_cmds()
-            probe.pub_js.publish(data)
+            pub.publish(data)
             assert probe.next_cmd(before) == [0.0] * 7  # answered towards rest
         if 'malformed joint state' in node.output() or time.monotonic() > deadline:
             break

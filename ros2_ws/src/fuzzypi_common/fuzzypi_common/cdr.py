@@ -134,6 +134,13 @@ class CdrReader:
         self.pos = start + 8 * n
         return values
 
+    def float64_fields(self, n: int) -> tuple[float, ...]:
+        """``n`` float64 fields in a row (a fixed-size struct's, no count before them)."""
+        start = self._aligned(8, 8 * n)
+        values = struct.unpack_from(('<' if self.little else '>') + 'd' * n, self.data, start)
+        self.pos = start + 8 * n
+        return values
+
     def count(self, element_size: int) -> int:
         """A sequence's length, checked against the bytes left at ``element_size`` bytes at
         least per element (a garbled count fails here, not in a huge allocation)."""
@@ -156,6 +163,13 @@ class JointStateReader:
         names = r.strings(self._names)
         self._names = r.last_strings
         return stamp, frame_id, names, r.float64s(), r.float64s(), r.float64s()
+
+
+def stamped_float64s(data: bytes, n: int) -> tuple[int, str, tuple[float, ...]]:
+    """A message of a ``std_msgs/Header`` and ``n`` float64 (``geometry_msgs/PoseStamped``: 7,
+    position then orientation xyzw; ``Vector3Stamped``: 3): (stamp ns, frame_id, the floats)."""
+    r = CdrReader(data)
+    return r.stamp_ns(), r.string(), r.float64_fields(n)
 
 
 def float64_multi_array(data: bytes) -> array:

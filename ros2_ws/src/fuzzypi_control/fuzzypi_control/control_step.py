@@ -393,6 +393,11 @@ class ControllerStep:
     def momentum(self, stamp: int, vector: Sequence[float]) -> ControlOutput | None:
         return self._arrive(stamp, tuple(vector), self._momenta)
 
+    def malformed(self, reason: str) -> None:
+        """An input whose bytes did not parse: no stamp to pair it with; counted."""
+        self.unpaired += 1
+        self.warnings.append(f'{reason}: rejected; {self.rejected} rejected so far')
+
     def _arrive(self, ns: int, value: Any, store: dict) -> ControlOutput | None:
         if clock_restarted(ns, self._last_ns):
             self._restart(ns)

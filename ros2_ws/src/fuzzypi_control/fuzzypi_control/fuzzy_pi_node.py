@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from fuzzypi_common.cdr import CdrError, UnsupportedEncodingError, stamped_float64s
 from fuzzypi_common.parameters import RobotParameters
 from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
 from fuzzypi_common.realtime import ProcessParameters
@@ -29,6 +30,7 @@ from fuzzypi_common.stamps import header_ns
 from fuzzypi_msgs.msg import FuzzyPIState
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped, Vector3Stamped
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from std_srvs.srv import SetBool
 
 from fuzzypi_control.config import (
@@ -81,7 +83,9 @@ class FuzzyPINode(Node):
         self._effective.publish(self.values, self._documents)
         if not in_process_pose:
             contract_subscription(self, PoseStamped, '/ee/pose', self.on_pose)
-        contract_subscription(self, Vector3Stamped, '/torso/angular_momentum', self._on_momentum)
+        contract_subscription(
+            self, Vector3Stamped, '/torso/angular_momentum', self._on_momentum, raw=True
+        )
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.qos_watch = QosWatch(self)
         self.create_service(SetBool, '~/enable', self._on_enable)
@@ -123,14 +127,25 @@ class FuzzyPINode(Node):
         """The end-effector position of step ``stamp`` (``/ee/pose``'s, world frame)."""
         self._publish(stamp, self.core.pose(stamp, position))
 
-    def _on_momentum(self, msg: Vector3Stamped) -> None:
-        h = msg.vector
-        self._publish(header_ns(msg), self.core.momentum(header_ns(msg), (h.x, h.y, h.z)))
+    def _on_momentum(self, data: bytes) -> None:
+        try:
+            stamp, _, h = stamped_float64s(data, 3)
+        except UnsupportedEncodingError:  # not plain CDR: what the middleware itself reads
+            msg = deserialize_message(data, Vector3Stamped)
+            stamp, h = header_ns(msg), (msg.vector.x, msg.vector.y, msg.vector.z)
+        except CdrError as exc:
+            self.core.malformed(f'malformed angular momentum: {exc}')
+            self._log_warnings()
+            return
+        self._publish(stamp, self.core.momentum(stamp, h))
 
-    def _publish(self, stamp: int, out: ControlOutput | None) -> None:
+    def _log_warnings(self) -> None:
         for warning in self.core.warnings:
             self.get_logger().warn(warning, throttle_duration_sec=1.0)
         self.core.warnings.clear()
+
+    def _publish(self, stamp: int, out: ControlOutput | None) -> None:
+        self._log_warnings()
         if out is None:
             return
         if self.cmd_sink is not None:

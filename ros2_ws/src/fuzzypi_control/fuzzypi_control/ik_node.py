@@ -20,7 +20,12 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from fuzzypi_common.cdr import CdrError, JointStateReader, UnsupportedEncodingError
+from fuzzypi_common.cdr import (
+    CdrError,
+    JointStateReader,
+    UnsupportedEncodingError,
+    stamped_float64s,
+)
 from fuzzypi_common.parameters import RobotParameters, parse
 from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
 from fuzzypi_common.realtime import ProcessParameters
@@ -87,7 +92,7 @@ class IKNode(Node):
         # path every step's answer takes.
         self._read_joint_state = JointStateReader()
         contract_subscription(self, JointState, '/joint_states', self._on_joint_state, raw=True)
-        contract_subscription(self, PoseStamped, '/torso/pose', self._on_torso_pose)
+        contract_subscription(self, PoseStamped, '/torso/pose', self._on_torso_pose, raw=True)
         if not in_process_commands:
             contract_subscription(self, TwistStamped, own.cmd_topic, self.on_command)
         compensation = self.core.compensation
@@ -132,16 +137,27 @@ class IKNode(Node):
             msg = deserialize_message(data, JointState)
             stamp, names, positions = header_ns(msg), msg.name, msg.position
         except CdrError as exc:
-            reason = f'malformed joint state: {exc}'
-            self.core.rejected[reason] += 1
-            self._reject(reason)
+            self._malformed('joint state', exc)
             return
         self._state_input(self.core.joint_state, stamp, names, positions)
 
-    def _on_torso_pose(self, msg: PoseStamped) -> None:
-        p, o = msg.pose.position, msg.pose.orientation
-        pose = ((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
-        self._state_input(self.core.torso_pose, header_ns(msg), msg.header.frame_id, *pose)
+    def _malformed(self, what: str, error: CdrError) -> None:
+        reason = f'malformed {what}: {error}'
+        self.core.rejected[reason] += 1
+        self._reject(reason)
+
+    def _on_torso_pose(self, data: bytes) -> None:
+        try:
+            stamp, frame, values = stamped_float64s(data, 7)
+        except UnsupportedEncodingError:
+            msg = deserialize_message(data, PoseStamped)
+            p, o = msg.pose.position, msg.pose.orientation
+            stamp, frame = header_ns(msg), msg.header.frame_id
+            values = (p.x, p.y, p.z, o.x, o.y, o.z, o.w)
+        except CdrError as exc:
+            self._malformed('torso pose', exc)
+            return
+        self._state_input(self.core.torso_pose, stamp, frame, values[:3], values[3:])
 
     def _on_torso_twist(self, msg: TwistStamped) -> None:
         v, w = msg.twist.linear, msg.twist.angular
