@@ -132,3 +132,39 @@ def test_a_run_with_the_torso_compensation_replays_identically(tmp_path):
     assert changed.returncode == 1, changed.stdout + changed.stderr
     first = changed.stdout.splitlines()[0]
     assert '(/arm_controller/commands message #' in first and 'field data[' in first, first
+
+
+def _bag_with_parameters_at(folder, parameter_ms: dict[str, float]) -> None:
+    """A bag of joint states from 10 ms on and each effective-parameters topic once, at the
+    time given (ms of log time)."""
+    from fuzzypi_bag.msgdefs import complete_definition
+    from fuzzypi_bag.storage import BagWriter
+
+    writer = BagWriter(folder)
+    joints = writer.add_topic(
+        '/joint_states',
+        'sensor_msgs/msg/JointState',
+        complete_definition('sensor_msgs/msg/JointState'),
+    )
+    events = [(10.0 + 4 * k, joints) for k in range(3)]
+    for topic, ms in parameter_ms.items():
+        channel = writer.add_topic(
+            topic, 'std_msgs/msg/String', complete_definition('std_msgs/msg/String')
+        )
+        events.append((ms, channel))
+    for ms, channel in sorted(events, key=lambda e: e[0]):
+        writer.write(channel, round(ms * 1e6), round(ms * 1e6), b'')
+    writer.close()
+
+
+def test_effective_parameters_recorded_after_the_first_joint_state_are_named(tmp_path):
+    """What run_experiment records again (a recorder that matched a latched publisher late)."""
+    from fuzzypi_experiments.replay import EFFECTIVE, parameters_recorded_late
+
+    ik, controller = EFFECTIVE['ik_node'], EFFECTIVE['fuzzy_pi_node']
+    _bag_with_parameters_at(tmp_path / 'on_time', {ik: 1.0, controller: 10.0})
+    assert parameters_recorded_late(tmp_path / 'on_time') == []
+    _bag_with_parameters_at(tmp_path / 'late', {ik: 1.0, controller: 14.0})
+    assert parameters_recorded_late(tmp_path / 'late') == [controller]
+    _bag_with_parameters_at(tmp_path / 'without', {ik: 20.0})  # no controller's: not this check's
+    assert parameters_recorded_late(tmp_path / 'without') == []

@@ -306,9 +306,7 @@ def test_a_bag_that_missed_the_start_of_a_topic_is_recorded_again_then_refused(
     with pytest.raises(BagFormatError):  # no bag yet
         missed_at_start(bag)
     assert runner.run_recorded(run, None, runner.Interrupt(), 60.0)  # the second was whole
-    assert 'missed the first messages of /fuzzy_pi/state (93): running it again' in (
-        capsys.readouterr().out
-    )
+    assert 'missed the start of /fuzzy_pi/state (93): running it again' in (capsys.readouterr().out)
     outcomes[:] = []  # from now on every run misses it
     assert not runner.run_recorded(run, None, runner.Interrupt(), 60.0)
     assert missed_at_start(bag) == {'/fuzzy_pi/state': 93}

@@ -28,11 +28,13 @@ import math
 import sys
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 from fuzzypi_bag.errors import BagError
+from fuzzypi_bag.metadata import read_metadata
 from fuzzypi_bag.reader import BagReader, RawMessage
 from fuzzypi_common.stamps import header_ns, to_ns
 from fuzzypi_control.config import controller_config, controller_step, fuzzy_pi_parameters, ik_step
@@ -222,6 +224,29 @@ def replay(reader: BagReader, overrides: dict[str, dict[str, str]]) -> Compariso
         )
     comparison.finish()
     return comparison
+
+
+def parameters_recorded_late(folder: Path) -> list[str]:
+    """The effective-parameters topics of the bag in ``folder`` whose first message was recorded
+    after its first joint state: the recorder matched their latched publisher late, and
+    :func:`replay` cannot replay the bag. Empty for a bag recorded without joint states or
+    without those topics (the metadata says so; the messages are not read then)."""
+    names = {
+        t.get('topic_metadata', {}).get('name')
+        for t in read_metadata(folder).get('topics_with_message_count') or []
+    }
+    if not {'/joint_states', *EFFECTIVE.values()} <= names:
+        return []
+    with BagReader(folder) as reader:
+        first_state = next(iter(reader.raw(['/joint_states'])), None)
+        if first_state is None:
+            return []
+        late = []
+        for topic in EFFECTIVE.values():
+            first = next(iter(reader.raw([topic])), None)
+            if first is None or first.log_time > first_state.log_time:
+                late.append(topic)
+    return late
 
 
 def _queue(reader: BagReader, topic: str) -> Iterator[Any]:

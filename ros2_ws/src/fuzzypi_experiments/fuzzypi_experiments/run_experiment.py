@@ -34,8 +34,9 @@ recorder last: :mod:`fuzzypi_experiments.supervisor`), leaves no process behind 
 recorded; exit code 130 after Ctrl-C, 1 after a failed run. A run whose recorder matched a
 publisher late (its bag's metadata names topics whose first messages it missed,
 ``missed_before_subscription``: seen on a machine loaded by other work, where discovery took
-seconds) is not analysed from a partial bag: it is run again, at most ``RECORD_RETRIES`` times,
-then the run fails naming the topics. Node logs:
+seconds; or the nodes' latched effective parameters came after step 0, which replay_check
+cannot replay) is not analysed from a partial bag: it is run again, at most
+``RECORD_RETRIES`` times, then the run fails naming the topics. Node logs:
 ``bags/<run>/logs/<node>.log`` (``bags/.logs/<run>/`` while the run lasts).
 ``FUZZYPI_STALL_TIMEOUT`` (wall s, 60) without a new ``sim_time=`` progress line from the sim is a
 stuck graph. Paths on the command line are the caller's, relative to where the caller stands; the
@@ -76,6 +77,7 @@ from fuzzypi_experiments.experiment import (
     tuned_cases,
 )
 from fuzzypi_experiments.realtime import realtime_figures
+from fuzzypi_experiments.replay import parameters_recorded_late
 from fuzzypi_experiments.supervisor import (
     Graph,
     NodeExitedError,
@@ -350,7 +352,10 @@ def run_recorded(run: Run, experiment: Experiment, interrupt: Interrupt, stall: 
         if not run_one(run, experiment, interrupt, stall):
             return False
         try:
-            missed = missed_at_start(run.bag)
+            missed = {t: str(n) for t, n in missed_at_start(run.bag).items()}
+            # A latched topic matched late is not lost but stored after step 0: replay_check
+            # could not replay the run with the nodes' parameters.
+            missed.update(dict.fromkeys(parameters_recorded_late(run.bag), 'after step 0'))
         except BagError as exc:
             print(f'[{run.name}] FAILED: {exc}', file=sys.stderr)
             return False
@@ -359,12 +364,12 @@ def run_recorded(run: Run, experiment: Experiment, interrupt: Interrupt, stall: 
         lost = ', '.join(f'{t} ({n})' for t, n in sorted(missed.items()))
         if attempt > RECORD_RETRIES or interrupt:
             print(
-                f'[{run.name}] FAILED: the recorder missed the first messages of {lost} in '
+                f'[{run.name}] FAILED: the recorder missed the start of {lost} in '
                 f'{attempt} run(s) (it matched their publishers late)',
                 file=sys.stderr,
             )
             return False
-        print(f'[{run.name}] the recorder missed the first messages of {lost}: running it again')
+        print(f'[{run.name}] the recorder missed the start of {lost}: running it again')
     return False
 
 
