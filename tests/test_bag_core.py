@@ -17,7 +17,7 @@ from fuzzypi_bag.metadata import duration_map
 from fuzzypi_bag.msgdefs import SEPARATOR, complete_definition, compose_definition
 from fuzzypi_bag.reader import BagReader
 from fuzzypi_bag.storage import BagWriter, WriterOptions
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from mcap.reader import make_reader
 from mcap.records import Chunk
@@ -300,6 +300,7 @@ def test_recover_gives_an_exact_prefix_wherever_the_file_ends(small_bag, tmp_pat
     max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(pos=st.floats(0.0, 0.9999), value=st.integers(0, 255))
+@example(pos=0.6947690610376133, value=128)  # a chunk length of 2**63 + ...: OverflowError once
 def test_a_damaged_byte_gives_a_bag_error_never_a_crash(small_bag, tmp_path, pos, value):
     _, data, _ = small_bag
     raw = bytearray(data)

@@ -50,6 +50,7 @@ MCAP_MAGIC = b'\x89MCAP0\r\n'
 DAMAGE_ERRORS = (
     McapError, ValueError, EOFError, OSError, KeyError, IndexError, struct.error, ZstdError,
     RuntimeError, MemoryError,  # a damaged length field can ask for any size
+    OverflowError,  # ... or one beyond what a read can take (a length of 2**63 and more)
 )  # fmt: skip
 
 
