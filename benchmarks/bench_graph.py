@@ -58,7 +58,6 @@ STOP_WAIT = 5.0  # wall s per signal (SIGINT, SIGTERM, SIGKILL) when stopping a 
 GOAL_GRAPH = 'graph >= 3x real time'
 GOAL_BATCH = 'batch >= 10x'
 GOAL_REALTIME_CONFIG = 2.0  # x real time in lockstep, with the recorder (issue "hold 250 Hz")
-CONTROL_PERIOD = 0.004  # s, config/robot.yaml
 REPEATS = 3  # runs of each REPEATED variant, made in turn
 REPEATED = ('single', 'arm_controllers_events_fifo')  # today's graph, the realtime configuration
 RATE_UNIT = 'x real time'
@@ -66,6 +65,15 @@ RATE_UNIT = 'x real time'
 LOG_FORMAT = '[{severity}] [{time}] [{name}]: {message}'
 STAMP = re.compile(r'^\[\w+\] \[(\d+\.\d+)\] \[[^\]]*\]: ')
 PLANT_STEP = re.compile(r'plant step p50 ([\d.]+) ms')  # sim_node's progress line
+
+
+def _control_period() -> float:
+    from fuzzypi_experiments.params import node_parameters
+
+    return float(node_parameters('sim_node', [ROOT / 'config' / 'robot.yaml'])['control_period'])
+
+
+CONTROL_PERIOD = _control_period()  # s
 
 
 def _params(*files: str) -> list[str]:
@@ -326,7 +334,11 @@ def _batch(say=print) -> tuple[float, float, float, str]:
     series = simulate_case(Case('mass', PAYLOAD, CONTROLLER), DURATION, progress).series
     wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     steps = len(series.t) - 1
-    stepping = (steps - 250) * 0.004 / (time.perf_counter() - first_step[0]) if first_step else 0.0
+    stepping = (
+        (steps - 250) * CONTROL_PERIOD / (time.perf_counter() - first_step[0])
+        if first_step
+        else 0.0
+    )
     return DURATION / wall, stepping, cpu, f'{steps} steps in {wall:.1f} s'
 
 

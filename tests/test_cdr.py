@@ -16,7 +16,9 @@ from fuzzypi_common.cdr import (
     JointStateReader,
     UnsupportedEncodingError,
     float64_multi_array,
-    stamped_float64s,
+    pose_stamped,
+    read_message,
+    vector3_stamped,
 )
 from fuzzypi_common.stamps import header_ns, set_stamp
 from geometry_msgs.msg import PoseStamped, Vector3Stamped
@@ -91,13 +93,13 @@ def test_stamped_poses_and_vectors_read_back_as_rclpy_wrote_them(frame):
     p, o, v = pose.pose.position, pose.pose.orientation, vector.vector
     p.x, p.y, p.z, o.x, o.y, o.z, o.w = rng.normal(size=7).tolist()
     v.x, v.y, v.z = rng.normal(size=3).tolist()
-    got = stamped_float64s(serialize_message(pose), 7)
+    got = pose_stamped(serialize_message(pose))
     assert got[:2] == (header_ns(pose), frame)
     assert same_floats(got[2], [p.x, p.y, p.z, o.x, o.y, o.z, o.w])
-    got = stamped_float64s(serialize_message(vector), 3)
+    got = vector3_stamped(serialize_message(vector))
     assert got[:2] == (header_ns(vector), frame) and same_floats(got[2], [v.x, v.y, v.z])
     with pytest.raises(CdrError):
-        stamped_float64s(serialize_message(vector)[:-8], 3)
+        vector3_stamped(serialize_message(vector)[:-8])
 
 
 def test_big_endian_cdr_is_read_too():
@@ -110,10 +112,15 @@ def test_big_endian_cdr_is_read_too():
 
 
 def test_another_representation_is_left_to_rclpy():
-    data = bytearray(serialize_message(Float64MultiArray(data=[1.0])))
-    data[1] = 0x07  # XCDR2, little endian
+    # XCDR2 little endian: no dimensions, data_offset 0, 2 doubles aligned to 4 (not 8)
+    data = b'\x00\x07\x00\x00' + struct.pack('<III', 0, 0, 2) + struct.pack('<2d', 1.0, 2.0)
     with pytest.raises(UnsupportedEncodingError, match='0x0007'):
-        float64_multi_array(bytes(data))
+        float64_multi_array(data)
+    assert list(read_message(data, float64_multi_array, Float64MultiArray)) == [1.0, 2.0]
+    # bytes neither reads: a CdrError, not rclpy's exception (a node would die of that)
+    garbage = b'\xff\xff\x00\x00' + b'\x01' * 12
+    with pytest.raises(CdrError, match='rclpy cannot read it either'):
+        read_message(garbage, float64_multi_array, Float64MultiArray)
 
 
 def test_every_truncation_and_garbled_byte_is_a_cdr_error_or_a_message():

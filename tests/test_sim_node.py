@@ -194,6 +194,7 @@ def test_bad_commands_are_rejected_counted_and_still_answer_the_step():
         5: [0.0, math.inf, 0.0, 0.0, 0.0, 0.0, 0.0],
         6: b'\x00\x01\x00\x00' + b'\xff' * 12,  # a garbled sequence length
         7: [0.0, 0.0, 0.0, -100.0, 0.0, 0.0, 0.0],  # beyond the elbow's 3 rad/s: clamped
+        8: b'\xff\xff\x00\x00' + b'\x01' * 12,  # no representation rclpy reads either
     }
 
     def policy(step: int):  # (a second answer: the late-answer and diagnostics tests)
@@ -212,7 +213,7 @@ def test_bad_commands_are_rejected_counted_and_still_answer_the_step():
     for step in range(2, 8):  # states after rejected commands: the arm held still
         assert np.abs(np.array(peer.joint_states[step].velocity)[arm]).max() < 0.05
     assert -3.05 < peer.joint_states[8].velocity[elbow] < -1.0  # clamped to the 3 rad/s limit
-    assert 'wrong_length=2 non_finite=2 malformed=2' in log and 'clamped=1' in log
+    assert 'wrong_length=2 non_finite=2 malformed=3' in log and 'clamped=1' in log
     assert 'malformed message: a sequence of 7 at byte 12 runs past the end' in log
     assert 'unexpected=0' in log
     assert 'rejected arm command' in log

@@ -9,16 +9,20 @@ and options), then each primitive aligned to its size counted from the end of th
 strings as a uint32 length including the NUL, sequences as a uint32 count and the elements.
 
 Readers take little- and big-endian plain CDR; any other representation (XCDR2, ...) raises
-:class:`UnsupportedEncodingError`, for the caller to hand the bytes to rclpy's deserializer instead.
-Bytes that do not parse raise :class:`CdrError`, naming what is wrong.
+:class:`UnsupportedEncodingError`. :func:`read_message` is what a node calls: a reader, with
+rclpy's deserializer for the other representations. Bytes that do not parse raise
+:class:`CdrError`, naming what is wrong.
 """
 
 from __future__ import annotations
 
 import struct
 from array import array
+from collections.abc import Callable
 from sys import byteorder
-from typing import NamedTuple
+from typing import NamedTuple, TypeVar
+
+T = TypeVar('T')
 
 CDR_BE = b'\x00\x00'  # representation ids (the first two bytes)
 CDR_LE = b'\x00\x01'
@@ -165,11 +169,35 @@ class JointStateReader:
         return stamp, frame_id, names, r.float64s(), r.float64s(), r.float64s()
 
 
-def stamped_float64s(data: bytes, n: int) -> tuple[int, str, tuple[float, ...]]:
-    """A message of a ``std_msgs/Header`` and ``n`` float64 (``geometry_msgs/PoseStamped``: 7,
-    position then orientation xyzw; ``Vector3Stamped``: 3): (stamp ns, frame_id, the floats)."""
+def read_message(data: bytes, read: Callable[[bytes], T], msg_type: type) -> T:
+    """``read(data)``; bytes in a representation the readers do not take are deserialized by
+    rclpy (the middleware's own type support, as ``msg_type``) and written again as plain CDR for
+    ``read``. Raises :class:`CdrError` for bytes that neither can read."""
+    try:
+        return read(data)
+    except UnsupportedEncodingError as unsupported:
+        from rclpy.serialization import deserialize_message, serialize_message  # the rare path
+
+        try:
+            message = deserialize_message(data, msg_type)
+        except RuntimeError as exc:  # rclpy's RMWError
+            raise CdrError(f'{unsupported}, and rclpy cannot read it either: {exc}') from exc
+        return read(serialize_message(message))
+
+
+def _stamped_float64s(data: bytes, n: int) -> tuple[int, str, tuple[float, ...]]:
     r = CdrReader(data)
     return r.stamp_ns(), r.string(), r.float64_fields(n)
+
+
+def pose_stamped(data: bytes) -> tuple[int, str, tuple[float, ...]]:
+    """``geometry_msgs/PoseStamped``: (stamp ns, frame_id, position xyz + orientation xyzw)."""
+    return _stamped_float64s(data, 7)
+
+
+def vector3_stamped(data: bytes) -> tuple[int, str, tuple[float, ...]]:
+    """``geometry_msgs/Vector3Stamped``: (stamp ns, frame_id, xyz)."""
+    return _stamped_float64s(data, 3)
 
 
 def float64_multi_array(data: bytes) -> array:

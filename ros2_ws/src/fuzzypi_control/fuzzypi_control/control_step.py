@@ -219,6 +219,11 @@ class IKStep:
         self._awaiting_pose.add(stamp)
         return self._pose_of(stamp)
 
+    def malformed(self, reason: str) -> str:
+        """An input whose bytes did not parse: counted; ``reason`` back, for the node's log."""
+        self.rejected[reason] += 1
+        return reason
+
     def torso_pose(
         self, stamp: int, frame_id: str, position: Sequence[float], orientation: Sequence[float]
     ) -> np.ndarray | None:

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from fuzzypi_common.cdr import CdrError, UnsupportedEncodingError, stamped_float64s
+from fuzzypi_common.cdr import CdrError, read_message, vector3_stamped
 from fuzzypi_common.parameters import RobotParameters
 from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
 from fuzzypi_common.realtime import ProcessParameters
@@ -30,7 +30,6 @@ from fuzzypi_common.stamps import header_ns
 from fuzzypi_msgs.msg import FuzzyPIState
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped, Vector3Stamped
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from std_srvs.srv import SetBool
 
 from fuzzypi_control.config import (
@@ -129,10 +128,7 @@ class FuzzyPINode(Node):
 
     def _on_momentum(self, data: bytes) -> None:
         try:
-            stamp, _, h = stamped_float64s(data, 3)
-        except UnsupportedEncodingError:  # not plain CDR: what the middleware itself reads
-            msg = deserialize_message(data, Vector3Stamped)
-            stamp, h = header_ns(msg), (msg.vector.x, msg.vector.y, msg.vector.z)
+            stamp, _, h = read_message(data, vector3_stamped, Vector3Stamped)
         except CdrError as exc:
             self.core.malformed(f'malformed angular momentum: {exc}')
             self._log_warnings()

@@ -20,12 +20,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from fuzzypi_common.cdr import (
-    CdrError,
-    JointStateReader,
-    UnsupportedEncodingError,
-    stamped_float64s,
-)
+from fuzzypi_common.cdr import CdrError, JointStateReader, pose_stamped, read_message
 from fuzzypi_common.parameters import RobotParameters, parse
 from fuzzypi_common.qos import QosWatch, contract_publisher, contract_subscription
 from fuzzypi_common.realtime import ProcessParameters
@@ -33,7 +28,6 @@ from fuzzypi_common.stamps import header_ns
 from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Int8
 
@@ -88,8 +82,8 @@ class IKNode(Node):
         self._effective = EffectiveParameters(self)
         self._documents = {'urdf_path': urdf}
         self._effective.publish(self.values, self._documents)
-        # As bytes, read by fuzzypi_common.cdr: a third of rclpy's cost for 31 joints, on the
-        # path every step's answer takes.
+        # As bytes, read by fuzzypi_common.cdr: half of rclpy's cost for 31 joints (taken and
+        # read 40 us against 85 us here), on the path every step's answer takes.
         self._read_joint_state = JointStateReader()
         contract_subscription(self, JointState, '/joint_states', self._on_joint_state, raw=True)
         contract_subscription(self, PoseStamped, '/torso/pose', self._on_torso_pose, raw=True)
@@ -132,28 +126,20 @@ class IKNode(Node):
 
     def _on_joint_state(self, data: bytes) -> None:
         try:
-            stamp, _, names, positions, _, _ = self._read_joint_state(data)
-        except UnsupportedEncodingError:  # not plain CDR: what the middleware itself reads
-            msg = deserialize_message(data, JointState)
-            stamp, names, positions = header_ns(msg), msg.name, msg.position
+            stamp, _, names, positions, _, _ = read_message(
+                data, self._read_joint_state, JointState
+            )
         except CdrError as exc:
             self._malformed('joint state', exc)
             return
         self._state_input(self.core.joint_state, stamp, names, positions)
 
     def _malformed(self, what: str, error: CdrError) -> None:
-        reason = f'malformed {what}: {error}'
-        self.core.rejected[reason] += 1
-        self._reject(reason)
+        self._reject(self.core.malformed(f'malformed {what}: {error}'))
 
     def _on_torso_pose(self, data: bytes) -> None:
         try:
-            stamp, frame, values = stamped_float64s(data, 7)
-        except UnsupportedEncodingError:
-            msg = deserialize_message(data, PoseStamped)
-            p, o = msg.pose.position, msg.pose.orientation
-            stamp, frame = header_ns(msg), msg.header.frame_id
-            values = (p.x, p.y, p.z, o.x, o.y, o.z, o.w)
+            stamp, frame, values = read_message(data, pose_stamped, PoseStamped)
         except CdrError as exc:
             self._malformed('torso pose', exc)
             return

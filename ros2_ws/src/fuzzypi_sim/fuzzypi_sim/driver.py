@@ -18,7 +18,7 @@ from collections.abc import Callable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from fuzzypi_common.cdr import CdrError, UnsupportedEncodingError, float64_multi_array
+from fuzzypi_common.cdr import CdrError, float64_multi_array, read_message
 from fuzzypi_common.parameters import declare
 from fuzzypi_common.qos import QosWatch, contract_subscription
 from fuzzypi_common.realtime import ProcessParameters, configure_process_of
@@ -27,7 +27,6 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerGuardCondition
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -142,9 +141,7 @@ class DriverNode(Node):
     def _on_command(self, data: bytes, info: dict) -> None:
         received = info.get('received_timestamp', 0) if isinstance(info, dict) else 0
         try:
-            values = float64_multi_array(data)
-        except UnsupportedEncodingError:  # not plain CDR: what the middleware itself reads
-            values = deserialize_message(data, Float64MultiArray).data
+            values = read_message(data, float64_multi_array, Float64MultiArray)
         except CdrError as exc:
             self.core.on_command((), received, malformed=str(exc))
             return
