@@ -1,11 +1,12 @@
-"""The compiled control step (fuzzypi_native) against its Python/numpy reference, the oracle.
+"""The compiled code (fuzzypi_native) against its Python/numpy reference, the oracle.
 
-Each compiled function has a readable twin in fuzzypi_control: ``IKSolver.solve_reference`` (and
-``torso_task_velocity``, LAPACK's SVD, ``ArmKinematics.fk``, the C library's sin and cos),
-``controllers.control_law``, ``kinematics.matrix_from_pose`` and
-``control_step.limit_acceleration``. On property-based
-inputs both must agree within 1e-12 (``close``); the controller and the pose, whose compiled code
-is the same operations in the same order, to the bit.
+Each compiled function of the control step has a readable twin in fuzzypi_control:
+``IKSolver.solve_reference`` (and ``torso_task_velocity``, LAPACK's SVD, ``ArmKinematics.fk``, the
+C library's sin and cos), ``controllers.control_law``, ``kinematics.matrix_from_pose`` and
+``control_step.limit_acceleration``; each of the plant's bookkeeping one in fuzzypi_sim:
+``servo.ServoReference``, ``momentum.momentum_about`` and ``balance.convex_hull``. On
+property-based inputs both must agree within 1e-12 (``close``); the controller, the pose and the
+hull, whose compiled code is the same operations in the same order, to the bit.
 """
 
 from __future__ import annotations
@@ -30,6 +31,9 @@ from fuzzypi_control.fuzzy import ErrorSignal, MomentumSignal, scheduler_from_di
 from fuzzypi_control.ik import IKConfig, IKSolver, torso_task_velocity
 from fuzzypi_control.kinematics import ArmKinematics, matrix_from_pose
 from fuzzypi_experiments.params import node_parameters
+from fuzzypi_sim.balance import convex_hull
+from fuzzypi_sim.momentum import momentum_about
+from fuzzypi_sim.servo import ServoReference
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
@@ -262,3 +266,134 @@ def test_the_control_law_is_the_same_doubles_as_its_reference(config, sequence):
         a, b = compiled.update(stamp, x, h), reference.update(stamp, x, h)
         assert a.status == b.status and a.axes == b.axes
         assert np.array_equal(a.velocity, b.velocity) and a.trajectory_time == b.trajectory_time
+
+
+# --------------------------------------------------------------------------- the plant's servos
+@st.composite
+def servo_cases(draw):
+    """Servo tables of n joints (some arm, some implicit), an SPD upper-body mass block and a
+    sequence of physics steps, each (q, qd, cmd) and whether the mass block is renewed first."""
+    n = draw(st.integers(2, 12))
+    positive = st.floats(0.0, 500.0)
+    arm = draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=n, unique=True))
+    implicit = sorted(draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=n, unique=True)))
+    tables = dict(
+        kp=draw(hnp.arrays(float, n, elements=positive)),
+        q0=draw(hnp.arrays(float, n, elements=finite)),
+        damping=draw(hnp.arrays(float, n, elements=st.floats(0.0, 200.0))),
+        arm=arm,
+        ki=draw(hnp.arrays(float, len(arm), elements=positive)),
+        integral_limit=draw(hnp.arrays(float, len(arm), elements=st.floats(0.0, 0.2))),
+        effort_limit=draw(hnp.arrays(float, n, elements=st.floats(1.0, 300.0))),
+        implicit=implicit,
+        dt=draw(st.sampled_from([0.001, 0.002, 0.01])),
+    )
+    u = len(implicit)
+    steps = []
+    for _ in range(draw(st.integers(1, 12))):
+        a = draw(hnp.arrays(float, (u, u), elements=finite))
+        mass = a @ a.T + draw(st.floats(1e-3, 2.0)) * np.eye(u)
+        q = draw(hnp.arrays(float, n, elements=finite))
+        qd = draw(hnp.arrays(float, n, elements=st.floats(-5.0, 5.0)))
+        cmd = draw(hnp.arrays(float, len(arm), elements=st.floats(-2.0, 2.0)))
+        steps.append((draw(st.booleans()), mass, q, qd, cmd))
+    return tables, steps
+
+
+@SETTINGS
+@given(servo_cases())
+def test_the_servos_equal_their_numpy_reference(case):
+    tables, steps = case
+    compiled, reference = native.ServoCore(**tables), ServoReference(**tables)
+    assert np.array_equal(compiled.damping_eff, reference.damping_eff)
+    damping = tables['damping']
+    u = np.asarray(tables['implicit'])
+    # Two backward-stable solves of (M_u + dt D) X = M_u agree within the rounding times the
+    # matrix's condition number: 1e-12 of the damping scale, times that number.
+    scale = max(1.0, damping.max())
+    for renew, mass, q, qd, cmd in steps:
+        if renew:
+            compiled.set_mass_block(mass)
+            reference.set_mass_block(mass)
+            scale = max(1.0, damping.max()) * np.linalg.cond(
+                mass + np.diag(tables['dt'] * damping[u])
+            )
+            assert close(compiled.damping_eff, reference.damping_eff, TOL * scale)
+        tau_c, tau_r = np.empty(len(q)), np.empty(len(q))
+        compiled.torque(q, qd, cmd, tau_c)
+        reference.torque(q, qd, cmd, tau_r)
+        error = np.abs(qd).sum() + np.abs(cmd).sum()  # bounds |e|_1
+        assert close(tau_c, tau_r, TOL * (300.0 + scale * error))  # 300 N m: the effort scale
+        assert close(compiled.integral, reference.integral)
+        assert np.all(np.abs(tau_c) <= tables['effort_limit'])
+        assert np.all(np.abs(compiled.integral) <= tables['integral_limit'])
+
+
+def test_the_servos_integrators_restore_and_their_inputs_are_checked():
+    tables = dict(
+        kp=[1.0, 0.0],
+        q0=[0.0, 0.0],
+        damping=[2.0, 3.0],
+        arm=[1],
+        ki=[4.0],
+        integral_limit=[0.1],
+        effort_limit=[10.0, 10.0],
+        implicit=[0, 1],
+        dt=0.01,
+    )
+    servo = native.ServoCore(**tables)
+    servo.integral = np.array([0.05])
+    tau = np.empty(2)
+    servo.torque(np.zeros(2), np.zeros(2), np.array([1.0]), tau)
+    integral = 0.05 + 1.0 * 0.01  # restored, then one step of the error 1.0 rad/s
+    assert servo.integral.tolist() == [integral]
+    assert tau.tolist() == [0.0, 3.0 * 1.0 + 4.0 * integral]
+    with pytest.raises(ValueError, match='singular'):
+        servo.set_mass_block(np.array([[-0.02, 0.0], [0.0, 1.0]]))  # M_u + dt D = diag(0, 1.03)
+    with pytest.raises(ValueError, match='cmd'):
+        servo.torque(np.zeros(2), np.zeros(2), np.zeros(2), tau)
+    with pytest.raises(ValueError, match='arm index'):
+        native.ServoCore(**{**tables, 'arm': [2]})
+    with pytest.raises(ValueError, match='one value per joint'):
+        native.ServoCore(**{**tables, 'kp': [1.0]})
+
+
+# --------------------------------------------------------------------------- momentum and hull
+@st.composite
+def bodies(draw):
+    n = draw(st.integers(1, 16))
+    quats = draw(
+        hnp.arrays(float, (n, 4), elements=finite).filter(
+            lambda a: np.all(np.linalg.norm(a, axis=1) > 0.1)
+        )
+    )
+    rot = np.array(
+        [matrix_from_pose((0.0, 0.0, 0.0), tuple(qt / np.linalg.norm(qt)))[:3, :3] for qt in quats]
+    )
+    vec = hnp.arrays(float, (n, 3), elements=st.floats(-3.0, 3.0))
+    return dict(
+        point=draw(hnp.arrays(float, 3, elements=finite)),
+        mass=draw(hnp.arrays(float, n, elements=st.floats(0.0, 20.0))),
+        inertia=draw(hnp.arrays(float, (n, 3), elements=st.floats(0.0, 1.0))),
+        com=draw(vec),
+        rot=rot,
+        v=draw(vec),
+        w=draw(vec),
+    )
+
+
+@SETTINGS
+@given(bodies())
+def test_the_momentum_equals_its_numpy_reference(b):
+    assert close(native.momentum_about(**b), momentum_about(**b))
+
+
+coordinate = st.one_of(st.sampled_from([0.0, -0.0, 0.1, -0.1]), st.floats(-1.0, 1.0))
+
+
+@SETTINGS
+@given(st.lists(st.tuples(coordinate, coordinate), min_size=0, max_size=24))
+def test_the_support_hull_is_the_same_points_as_its_reference(points):
+    xy = np.array(points, dtype=float).reshape(-1, 2)
+    hull = native.convex_hull(xy)
+    assert hull.shape == convex_hull(xy).shape and bool(np.all(hull == convex_hull(xy)))

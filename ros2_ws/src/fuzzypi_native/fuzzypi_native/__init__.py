@@ -8,20 +8,36 @@
 * ``matrix_from_pose`` and ``limit_acceleration``: the twins of
   ``fuzzypi_control.kinematics.matrix_from_pose`` and ``fuzzypi_control.control_step.
   limit_acceleration``; ``svd`` and ``sin_cos``: the SVD and the trigonometry alone, for the
-  tests.
+  tests;
+* ``ServoCore``, ``momentum_about`` and ``convex_hull``: the plant's bookkeeping of every physics
+  or control step, the twins of ``fuzzypi_sim.servo.ServoReference``, ``fuzzypi_sim.momentum.
+  momentum_about`` and ``fuzzypi_sim.balance.convex_hull``.
 
-Use them through ``fuzzypi_control`` (``IKSolver``, ``IKStep``, ``EndEffectorController``), which
-keeps the Python/numpy version of each as the tests' oracle. Built and installed by
-``make setup`` (scripts/setup.sh).
+Use them through ``fuzzypi_control`` (``IKSolver``, ``IKStep``, ``EndEffectorController``) and
+``fuzzypi_sim``, which keep the Python/numpy version of each as the tests' oracle. Built and
+installed by ``make setup`` (scripts/setup.sh).
 """
 
 from fuzzypi_native._native import (
     ControllerCore,
     IKCore,
+    ServoCore,
+    convex_hull,
     limit_acceleration,
     matrix_from_pose,
+    momentum_about,
     sin_cos,
     svd,
 )
 
-__all__ = ['ControllerCore', 'IKCore', 'limit_acceleration', 'matrix_from_pose', 'sin_cos', 'svd']
+__all__ = [
+    'ControllerCore',
+    'IKCore',
+    'ServoCore',
+    'convex_hull',
+    'limit_acceleration',
+    'matrix_from_pose',
+    'momentum_about',
+    'sin_cos',
+    'svd',
+]

@@ -12,11 +12,13 @@
 
 #include "controller_core.hpp"
 #include "ik_core.hpp"
+#include "plant_core.hpp"
 #include "trig.hpp"
 
 namespace nb = nanobind;
 using In = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
 using Out = nb::ndarray<nb::numpy, double>;
+using Mut = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
 
 namespace {
 
@@ -105,7 +107,9 @@ nb::object solved(fuzzypi::IKCore& self, const double* q, const double* x, size_
 }  // namespace
 
 NB_MODULE(_native, m) {
-  m.doc() = "The compiled control step of fuzzypi (IK and Fuzzy-PI); see fuzzypi_native.";
+  m.doc() =
+      "The compiled control step of fuzzypi (IK and Fuzzy-PI) and the plant's bookkeeping; see "
+      "fuzzypi_native.";
   // Solvers and controllers held by modules (a test's constants) live until the interpreter
   // ends, which nanobind would report as leaks.
   nb::set_leak_warnings(false);
@@ -287,4 +291,72 @@ NB_MODULE(_native, m) {
         for (int i = 0; i < 14; ++i) PyTuple_SET_ITEM(out, i, items[i]);
         return nb::steal<nb::tuple>(out);
       }, nb::arg("stamp"), nb::arg("x"), nb::arg("h_y"), nb::arg("base").none());
+
+  nb::class_<fuzzypi::ServoCore>(m, "ServoCore")
+      .def("__init__",
+           [](fuzzypi::ServoCore* self, std::vector<double> kp, std::vector<double> q0,
+              std::vector<double> damping, std::vector<int> arm, std::vector<double> ki,
+              std::vector<double> integral_limit, std::vector<double> effort_limit,
+              std::vector<int> implicit, double dt) {
+             fuzzypi::ServoTables t{std::move(kp),    std::move(q0),
+                                    std::move(damping), std::move(arm),
+                                    std::move(ki),    std::move(integral_limit),
+                                    std::move(effort_limit), std::move(implicit),
+                                    dt};
+             new (self) fuzzypi::ServoCore(std::move(t));
+           },
+           nb::arg("kp"), nb::arg("q0"), nb::arg("damping"), nb::arg("arm"), nb::arg("ki"),
+           nb::arg("integral_limit"), nb::arg("effort_limit"), nb::arg("implicit"),
+           nb::arg("dt"))
+      .def("set_mass_block",
+           [](fuzzypi::ServoCore& self, In m_u) {
+             const size_t u = size_t(self.n_implicit());
+             need(m_u, u * u, "m_u");
+             if (!self.set_mass_block(m_u.data()))
+               throw std::invalid_argument("set_mass_block: M_u + dt D is singular or not finite");
+           })
+      // torque(q, qd, cmd, out): out[:] = tau of one physics step; the integrators advance.
+      .def("torque",
+           [](fuzzypi::ServoCore& self, In q, In qd, In cmd, Mut out) {
+             const size_t n = size_t(self.n());
+             need(q, n, "q");
+             need(qd, n, "qd");
+             need(cmd, size_t(self.n_arm()), "cmd");
+             if (out.size() != n) throw std::invalid_argument("out: one value per joint");
+             self.torque(q.data(), qd.data(), cmd.data(), out.data());
+           })
+      .def_prop_rw(
+          "integral",
+          // a copy (nb::object: a property would otherwise tie the array to the core)
+          [](fuzzypi::ServoCore& self) -> nb::object {
+            return nb::cast(array(self.integral().data(), self.integral().size()));
+          },
+          [](fuzzypi::ServoCore& self, In v) {
+            need(v, self.integral().size(), "integral");
+            for (size_t i = 0; i < v.size(); ++i) self.integral()[i] = v.data()[i];
+          })
+      .def_prop_ro("damping_eff", [](const fuzzypi::ServoCore& self) -> nb::object {
+        return nb::cast(array(self.damping_eff().data(), self.n(), self.n()));
+      });
+
+  m.def("momentum_about", [](In point, In mass, In inertia, In com, In rot, In v, In w) {
+    const size_t n = mass.size();
+    need(point, 3, "point");
+    need(inertia, 3 * n, "inertia");
+    need(com, 3 * n, "com");
+    need(rot, 9 * n, "rot");
+    need(v, 3 * n, "v");
+    need(w, 3 * n, "w");
+    double out[3];
+    fuzzypi::momentum_about(int(n), point.data(), mass.data(), inertia.data(), com.data(),
+                            rot.data(), v.data(), w.data(), out);
+    return array(out, 3);
+  }, nb::arg("point"), nb::arg("mass"), nb::arg("inertia"), nb::arg("com"), nb::arg("rot"),
+     nb::arg("v"), nb::arg("w"));
+
+  m.def("convex_hull", [](In points) {
+    if (points.size() % 2) throw std::invalid_argument("convex_hull: (x, y) pairs");
+    const std::vector<double> hull = fuzzypi::convex_hull(points.data(), int(points.size() / 2));
+    return array(hull.data(), hull.size() / 2, 2);
+  }, nb::arg("points"));
 }

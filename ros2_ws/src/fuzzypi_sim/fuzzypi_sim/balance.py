@@ -3,13 +3,15 @@
 The centre of pressure is the normal-force-weighted mean of every robot-ground contact point;
 the support polygon the convex hull of the soles (each foot's collision box's lowest face) of
 the feet that carry more than :data:`FOOT_CONTACT_FORCE`. A plant hands its engine's contacts
-and the feet's poses to :func:`centre_of_pressure` and :func:`support_polygon`.
+and the feet's poses to :func:`centre_of_pressure` and :func:`support_polygon`, which takes the
+hull of the compiled twin of :func:`convex_hull` (``fuzzypi_native.convex_hull``, the same points).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 
+import fuzzypi_native
 import numpy as np
 
 FOOT_CONTACT_FORCE = 1.0  # [N] a foot carrying more than this is part of the support polygon
@@ -52,7 +54,7 @@ def support_polygon(
                 (px + r[0] * cx + r[1] * cy + r[2] * cz, py + r[3] * cx + r[4] * cy + r[5] * cz)
                 for cx, cy, cz in sole
             ]
-    return convex_hull(corners)
+    return fuzzypi_native.convex_hull(np.array(corners, dtype=float).reshape(-1, 2))
 
 
 def convex_hull(points: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:

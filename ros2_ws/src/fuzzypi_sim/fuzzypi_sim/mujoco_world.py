@@ -48,6 +48,7 @@ import xml.etree.ElementTree as ET
 from collections import deque
 from collections.abc import Sequence
 
+import fuzzypi_native
 import mujoco
 import numpy as np
 
@@ -62,8 +63,9 @@ from fuzzypi_sim.model import (
     model_urdf_text,
     urdf_joint_infos,
 )
-from fuzzypi_sim.momentum import cross, momentum_about
+from fuzzypi_sim.momentum import cross
 from fuzzypi_sim.sensors import encoder_reading, has_fallen, imu_reading, noise_streams
+from fuzzypi_sim.servo import joint_servos
 from fuzzypi_sim.settle_cache import SettleCache
 from fuzzypi_sim.state import WorldState
 
@@ -148,7 +150,7 @@ class MujocoWorld:
             self._settle()
         else:
             mujoco.mj_setState(self.model, self.data, settled.physics, STATE)
-            self._integral = settled.integral.copy()
+            self._servo.integral = settled.integral
             self._tau = settled.tau.copy()
             self._read_joints()
         mujoco.mj_forward(self.model, self.data)
@@ -174,9 +176,6 @@ class MujocoWorld:
         self.velocity_limits_all = t.velocity_limits_all
         self.velocity_limits = t.velocity_limits
         self._arm, self._q0 = t.arm, t.q0
-        self._kp, self._ki = t.kp, t.ki
-        self._damping = t.damping
-        self._integral_limit = t.integral_limit
         self.body_of = {name: b for b, name in enumerate(names)}  # link name -> body id
         joints = [m.joint(name) for name in t.joint_names]
         self._qpos = index_of(np.array([int(j.qposadr[0]) for j in joints]))
@@ -185,19 +184,10 @@ class MujocoWorld:
         for dof, torque in zip(dofs, t.friction, strict=True):
             m.dof_frictionloss[dof] = torque
             m.dof_solref[dof] = cfg.mujoco.friction_solref
-        u = t.implicit
-        self._mass_block = block_of(dofs[u])
-        self._damping_block = block_of(u)
-        self._damping_eff = np.diag(self._damping)
-        self._damping_u = self._damping[u].copy()
-        self._dt_damping_u = cfg.physics_step * self._damping_u
-        self._damping_rows = self._damping_u[:, None]
+        self._servo = joint_servos(t, cfg.physics_step)
+        self._n_movable = len(t.movable)
+        self._mass_block = block_of(dofs[t.implicit])
         self._mass = np.zeros((m.nv, m.nv))
-        self._arm_index = index_of(self._arm)
-        self._target = np.zeros(len(t.movable))
-        self._dt = cfg.physics_step
-        self._neg_integral_limit = -self._integral_limit
-        self._neg_effort_limits = -self.effort_limits
         self._neg_velocity_limits = -self.velocity_limits
         link_names = {j: name for name, j in t.link_index.items()}
         self._upper_body = np.array([self.body_of[link_names[j]] for j in t.upper_body])
@@ -253,8 +243,8 @@ class MujocoWorld:
     def _settle(self) -> None:
         """Let the servos hold the initial posture for ``settle_time``, then cache the stance."""
         cfg = self.config
-        self._integral = np.zeros(len(self._arm))
-        self._tau = np.zeros(len(self._target))
+        self._servo.integral = np.zeros(len(self._arm))
+        self._tau = np.zeros(self._n_movable)
         self._place_on_ground()
         self._read_joints()
         zero = np.zeros(len(self._arm))
@@ -265,7 +255,7 @@ class MujocoWorld:
             self._physics_step(zero)
         state = np.empty(mujoco.mj_stateSize(self.model, STATE))
         mujoco.mj_getState(self.model, self.data, state, STATE)
-        self._settle_cache.put(self._settle_key, state, self._integral, self._tau)
+        self._settle_cache.put(self._settle_key, state, self._servo.integral, self._tau)
 
     def _place_on_ground(self) -> None:
         """Set the initial posture and lower the upright robot until its lowest point touches."""
@@ -300,29 +290,14 @@ class MujocoWorld:
             self._damping_ready = True
 
     def _update_damping(self) -> None:
-        """Implicitly discretised upper-body damping D (M_u + dt D)^-1 M_u at this posture."""
+        """The servos' implicit upper-body damping at this posture (:mod:`fuzzypi_sim.servo`)."""
         mujoco.mj_fullM(self.model, self.data, self._mass)
-        m_u = self._mass[self._mass_block]
-        m_u_dt = m_u.copy()
-        m_u_dt.reshape(-1)[:: len(m_u) + 1] += self._dt_damping_u  # its diagonal
-        self._damping_eff[self._damping_block] = self._damping_rows * np.linalg.solve(m_u_dt, m_u)
+        self._servo.set_mass_block(np.ascontiguousarray(self._mass[self._mass_block]))
 
     def _physics_step(self, q_dot_cmd: np.ndarray) -> None:
         """One physics step under the servos' torques at the joints' last read state."""
-        q, qd = self._q, self._qd
-        arm = self._arm_index
-        target = self._target
-        target[arm] = q_dot_cmd
-        velocity_error = target - qd
-        tau = self._kp * (self._q0 - q) + self._damping_eff @ velocity_error
-        integral = self._integral + velocity_error[arm] * self._dt
-        self._integral = np.minimum(
-            np.maximum(integral, self._neg_integral_limit, out=integral),
-            self._integral_limit,
-            out=integral,
-        )
-        tau[arm] += self._ki * integral
-        np.minimum(np.maximum(tau, self._neg_effort_limits, out=tau), self.effort_limits, out=tau)
+        tau = np.empty(self._n_movable)
+        self._servo.torque(self._q, self._qd, q_dot_cmd, tau)
         self.data.qfrc_applied[self._dof] = tau
         mujoco.mj_step(self.model, self.data)
         self._tau = tau
@@ -393,7 +368,9 @@ class MujocoWorld:
         rot = d.ximat[ub].reshape(-1, 3, 3)
         b = self.torso_body
         origin = d.xpos[b].copy()
-        momentum = momentum_about(origin, m.body_mass[ub], m.body_inertia[ub], com, rot, v, w_links)
+        momentum = fuzzypi_native.momentum_about(  # momentum.momentum_about's twin
+            origin, m.body_mass[ub], m.body_inertia[ub], com, rot, v, np.ascontiguousarray(w_links)
+        )
         wxyz = d.xquat[b]
         quat = np.array([wxyz[1], wxyz[2], wxyz[3], wxyz[0]])
         r = d.xmat[b].reshape(3, 3).copy()

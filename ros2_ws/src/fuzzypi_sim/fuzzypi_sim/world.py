@@ -101,6 +101,7 @@ from collections.abc import Sequence
 from itertools import chain
 from pathlib import Path
 
+import fuzzypi_native
 import numpy as np
 import pybullet as pb
 
@@ -110,9 +111,9 @@ from fuzzypi_sim.config import WorldConfig
 from fuzzypi_sim.errors import ModelError
 from fuzzypi_sim.model import arm_command, joint_tables, model_urdf_text
 from fuzzypi_sim.model import block_of as _block
-from fuzzypi_sim.model import index_of as _index
 from fuzzypi_sim.momentum import momentum_about
 from fuzzypi_sim.sensors import encoder_reading, has_fallen, imu_reading, noise_streams
+from fuzzypi_sim.servo import joint_servos
 from fuzzypi_sim.settle_cache import SettleCache
 from fuzzypi_sim.state import WorldState
 
@@ -152,7 +153,7 @@ class HumanoidWorld(PhysicsClient):
             self._settle()
         else:
             pb.restoreState(fileName=settled.physics, physicsClientId=c)
-            self._integral = settled.integral.copy()
+            self._servo.integral = settled.integral
             self._tau = settled.tau.copy()
             self._read_joints()
         self._v_prev = tuple(self._torso_kinematics()[2].tolist())
@@ -162,7 +163,7 @@ class HumanoidWorld(PhysicsClient):
     def _settle(self) -> None:
         """Let the servos hold the initial posture for ``settle_time``, then cache the stance."""
         cfg = self.config
-        self._integral = np.zeros(len(self._arm))
+        self._servo.integral = np.zeros(len(self._arm))
         self._tau = np.zeros(len(self._movable))
         self._place_on_ground()
         self._read_joints()
@@ -173,7 +174,7 @@ class HumanoidWorld(PhysicsClient):
             self._physics_step(zero)
         path = self._settle_cache.new_file('.bullet')
         pb.saveBullet(path, physicsClientId=self._client)
-        self._settle_cache.put(self._settle_key, path, self._integral, self._tau)
+        self._settle_cache.put(self._settle_key, path, self._servo.integral, self._tau)
 
     def _load_robot(self) -> None:
         cfg, c = self.config, self._client
@@ -199,9 +200,6 @@ class HumanoidWorld(PhysicsClient):
         self.velocity_limits_all = t.velocity_limits_all
         self.velocity_limits = t.velocity_limits
         self._movable, self._arm, self._q0 = t.movable, t.arm, t.q0
-        self._kp, self._ki = t.kp, t.ki
-        self._damping = t.damping
-        self._integral_limit = t.integral_limit
         self._upper_body, self._implicit = t.upper_body, t.implicit
         self.set_undamped_links(self.body, lateralFriction=cfg.friction)  # feet and ground
         # PyBullet's velocity motors, target 0: with max force = the joint's friction they are
@@ -215,18 +213,8 @@ class HumanoidWorld(PhysicsClient):
             forces=t.friction,
             physicsClientId=c,
         )
-        self._damping_eff = np.diag(self._damping)
-        u = self._implicit
-        self._mass_block = _block(u + 6)  # the floating base's 6 DoF come first
-        self._damping_block = _block(u)
-        self._arm_index = _index(self._arm)
-        self._damping_u = self._damping[u].copy()
-        self._dt_damping_u = cfg.physics_step * self._damping_u
-        self._damping_rows = self._damping_u[:, None]
-        self._target = np.zeros(len(self._movable))
-        self._dt = cfg.physics_step
-        self._neg_integral_limit = -self._integral_limit
-        self._neg_effort_limits = -self.effort_limits
+        self._servo = joint_servos(t, cfg.physics_step)
+        self._mass_block = _block(self._implicit + 6)  # the floating base's 6 DoF come first
         self._neg_velocity_limits = -self.velocity_limits
         dyn = [pb.getDynamicsInfo(self.body, j, physicsClientId=c) for j in self._upper_body]
         self._ub_mass = np.array([d[0] for d in dyn])
@@ -301,37 +289,20 @@ class HumanoidWorld(PhysicsClient):
             self._damping_ready = True
 
     def _update_damping(self) -> None:
-        """Implicitly discretised upper-body damping D (M_u + dt D)^-1 M_u at this posture."""
+        """The servos' implicit upper-body damping at this posture (:mod:`fuzzypi_sim.servo`)."""
         m = pb.calculateMassMatrix(self.body, self._q_list, physicsClientId=self._client)
         rows, cols = self._mass_block
+        n = len(self._implicit)
         if isinstance(rows, slice):  # only the block becomes an array: a third of the cost
-            m_u = _rows([row[cols] for row in m[rows]], len(self._damping_u), len(self._damping_u))
+            self._servo.set_mass_block(_rows([row[cols] for row in m[rows]], n, n))
         else:
-            m_u = np.array(m)[rows, cols]
-        # D diagonal: D X is a row scaling and M_u + dt D adds to the diagonal, bit for bit
-        # what the dense products give.
-        m_u_dt = m_u.copy()
-        m_u_dt.reshape(-1)[:: len(m_u) + 1] += self._dt_damping_u  # its diagonal
-        self._damping_eff[self._damping_block] = self._damping_rows * np.linalg.solve(m_u_dt, m_u)
+            self._servo.set_mass_block(np.ascontiguousarray(np.array(m)[rows, cols]))
 
     def _physics_step(self, q_dot_cmd: np.ndarray) -> None:
         """One physics step under the servos' torques (module docstring) at the joints' last
         read state; the joints are read again after it."""
-        q, qd = self._q, self._qd
-        arm = self._arm_index
-        target = self._target
-        target[arm] = q_dot_cmd
-        velocity_error = target - qd  # on the arm q_dot_cmd - qd, the velocity loop's error
-        tau = self._kp * (self._q0 - q) + self._damping_eff @ velocity_error
-        integral = self._integral + velocity_error[arm] * self._dt
-        # np.minimum(np.maximum(.)) is np.clip without its Python overhead, the same values
-        self._integral = np.minimum(
-            np.maximum(integral, self._neg_integral_limit, out=integral),
-            self._integral_limit,
-            out=integral,
-        )
-        tau[arm] += self._ki * integral
-        np.minimum(np.maximum(tau, self._neg_effort_limits, out=tau), self.effort_limits, out=tau)
+        tau = np.empty(len(self._movable))
+        self._servo.torque(self._q, self._qd, q_dot_cmd, tau)
         pb.setJointMotorControlArray(
             self.body,
             self._movable,
@@ -428,7 +399,9 @@ class HumanoidWorld(PhysicsClient):
         (vx, vy, vz), (wx, wy, wz), (ox, oy, oz), (cx, cy, cz) = t[6], t[7], t[4], t[0]
         dx, dy, dz = ox - cx, oy - cy, oz - cz
         self._v = (vx + (wy * dz - wz * dy), vy + (wz * dx - wx * dz), vz + (wx * dy - wy * dx))
-        momentum = momentum_about(origin, self._ub_mass, self._ub_inertia, com, rot, v, w_links)
+        momentum = fuzzypi_native.momentum_about(  # momentum.momentum_about's twin
+            origin, self._ub_mass, self._ub_inertia, com, rot, v, w_links
+        )
         matrix = pb.getMatrixFromQuaternion(t[5])
         r = np.array(matrix).reshape(3, 3)
         gyro, acc = imu_reading(r, w, self._v, self._v_prev, cfg, self._noise)
