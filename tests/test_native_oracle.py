@@ -397,3 +397,67 @@ def test_the_support_hull_is_the_same_points_as_its_reference(points):
     xy = np.array(points, dtype=float).reshape(-1, 2)
     hull = native.convex_hull(xy)
     assert hull.shape == convex_hull(xy).shape and bool(np.all(hull == convex_hull(xy)))
+
+
+# --------------------------------------------------------------------------- PyBullet's answers
+@pytest.fixture(scope='module')
+def bullet_world():
+    from fuzzypi_sim.world import HumanoidWorld, WorldConfig
+
+    world = HumanoidWorld(WorldConfig())
+    world.reset()
+    for _ in range(5):  # moving: velocities that are not zero
+        world.step(np.full(len(world.velocity_limits), 0.3))
+    yield world
+    world.close()
+
+
+def test_joint_and_link_states_become_the_same_doubles(bullet_world):
+    import pybullet as pb
+
+    w, c = bullet_world, bullet_world.client
+    states = pb.getJointStates(w.body, w.joints.movable, physicsClientId=c)
+    q, qd = np.empty(len(states)), np.empty(len(states))
+    native.joint_state_columns(states, q, qd)
+    assert q.tolist() == [s[0] for s in states] and qd.tolist() == [s[1] for s in states]
+    links = pb.getLinkStates(
+        w.body, w.upper_body_links, computeLinkVelocity=1, computeForwardKinematics=1,
+        physicsClientId=c,
+    )  # fmt: skip
+    n = len(links)
+    com, rot, v, omega = (np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3)))
+    native.link_state_columns(links, com, rot, v, omega)
+    assert com.tolist() == [list(s[0]) for s in links]
+    assert rot.reshape(n, 9).tolist() == [list(pb.getMatrixFromQuaternion(s[1])) for s in links]
+    assert v.tolist() == [list(s[6]) for s in links]
+    assert omega.tolist() == [list(s[7]) for s in links]
+    assert np.any(v != 0.0) and np.any(omega != 0.0)
+    m = pb.calculateMassMatrix(w.body, q.tolist(), physicsClientId=c)
+    u = w.joints.implicit + 6  # the upper body's rows and columns, after the base's 6 DoF
+    assert u.tolist() == list(range(u[0], u[-1] + 1))
+    block = np.empty((len(u), len(u)))
+    native.square_block(m, int(u[0]), block)
+    assert block.tolist() == np.array(m)[np.ix_(u, u)].tolist()
+
+
+@SETTINGS
+@given(st.tuples(finite, finite, finite, finite).filter(lambda q: sum(c * c for c in q) > 1e-6))
+def test_the_rotation_of_a_quaternion_is_pybullets(quaternion):
+    import pybullet as pb
+
+    got = native.rotation_from_quaternion(np.array(quaternion))
+    assert got.tolist() == list(pb.getMatrixFromQuaternion(quaternion))
+
+
+def test_answers_of_the_wrong_shape_are_refused_by_name():
+    q, qd = np.empty(2), np.empty(2)
+    with pytest.raises(TypeError, match='joint states: expected a tuple or list'):
+        native.joint_state_columns(3.0, q, qd)
+    with pytest.raises(ValueError, match='joint states: expected at least 2 items'):
+        native.joint_state_columns(((0.0, 0.0),), q, qd)
+    with pytest.raises(TypeError):
+        native.joint_state_columns((('a', 0.0), (0.0, 0.0)), q, qd)
+    with pytest.raises(ValueError, match='qd'):
+        native.joint_state_columns(((0.0, 0.0),) * 2, q, np.empty(3))
+    with pytest.raises(ValueError, match='rows: expected at least 3 items'):
+        native.square_block(((1.0, 2.0), (3.0, 4.0)), 1, np.empty((2, 2)))

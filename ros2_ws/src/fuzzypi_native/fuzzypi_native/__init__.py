@@ -11,7 +11,10 @@
   tests;
 * ``ServoCore``, ``momentum_about`` and ``convex_hull``: the plant's bookkeeping of every physics
   or control step, the twins of ``fuzzypi_sim.servo.ServoReference``, ``fuzzypi_sim.momentum.
-  momentum_about`` and ``fuzzypi_sim.balance.convex_hull``.
+  momentum_about`` and ``fuzzypi_sim.balance.convex_hull``; ``joint_state_columns``,
+  ``link_state_columns``, ``square_block`` and ``rotation_from_quaternion``: PyBullet's answers
+  (tuples of floats) as the arrays ``fuzzypi_sim.world`` reads them into, the same doubles
+  (``rotation_from_quaternion``: PyBullet's ``getMatrixFromQuaternion``).
 
 Use them through ``fuzzypi_control`` (``IKSolver``, ``IKStep``, ``EndEffectorController``) and
 ``fuzzypi_sim``, which keep the Python/numpy version of each as the tests' oracle. Built and
@@ -23,10 +26,14 @@ from fuzzypi_native._native import (
     IKCore,
     ServoCore,
     convex_hull,
+    joint_state_columns,
     limit_acceleration,
+    link_state_columns,
     matrix_from_pose,
     momentum_about,
+    rotation_from_quaternion,
     sin_cos,
+    square_block,
     svd,
 )
 
@@ -35,9 +42,13 @@ __all__ = [
     'IKCore',
     'ServoCore',
     'convex_hull',
+    'joint_state_columns',
     'limit_acceleration',
+    'link_state_columns',
     'matrix_from_pose',
     'momentum_about',
+    'rotation_from_quaternion',
     'sin_cos',
+    'square_block',
     'svd',
 ]

@@ -53,6 +53,43 @@ nb::tuple floats(const double* v, int n) {
   return nb::steal<nb::tuple>(t);
 }
 
+// A PyBullet answer (a tuple or list of tuples or lists of floats) read without a Python loop.
+PyObject* fast(PyObject* seq, Py_ssize_t size, const char* what) {
+  if (!PyTuple_Check(seq) && !PyList_Check(seq))
+    throw nb::type_error((std::string(what) + ": expected a tuple or list").c_str());
+  if (PySequence_Fast_GET_SIZE(seq) < size)
+    throw std::invalid_argument(std::string(what) + ": expected at least " +
+                                std::to_string(size) + " items");
+  return seq;
+}
+
+double number(PyObject* seq, Py_ssize_t i) {
+  const double v = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(seq, i));
+  if (v == -1.0 && PyErr_Occurred()) throw nb::python_error();
+  return v;
+}
+
+// out[i, :width] = rows[i][field][:width] for i < n; width 0: out[i] = rows[i][field].
+void columns(PyObject* rows, Py_ssize_t n, Py_ssize_t field, Py_ssize_t width, double* out,
+             const char* what) {
+  fast(rows, n, what);
+  for (Py_ssize_t i = 0; i < n; ++i) {
+    PyObject* row = fast(PySequence_Fast_GET_ITEM(rows, i), field + 1, what);
+    if (width == 0) {
+      out[i] = number(row, field);
+      continue;
+    }
+    PyObject* cell = fast(PySequence_Fast_GET_ITEM(row, field), width, what);
+    for (Py_ssize_t d = 0; d < width; ++d) out[i * width + d] = number(cell, d);
+  }
+}
+
+void shaped(const Mut& a, size_t size, const char* what) {
+  if (a.size() != size)
+    throw std::invalid_argument(std::string(what) + ": expected " + std::to_string(size) +
+                                " values, got " + std::to_string(a.size()));
+}
+
 double item(nb::handle seq, int i) { return PyFloat_AsDouble(PyTuple_GET_ITEM(seq.ptr(), i)); }
 
 void vec3(nb::handle seq, double out[3]) {
@@ -353,6 +390,49 @@ NB_MODULE(_native, m) {
     return array(out, 3);
   }, nb::arg("point"), nb::arg("mass"), nb::arg("inertia"), nb::arg("com"), nb::arg("rot"),
      nb::arg("v"), nb::arg("w"));
+
+  // PyBullet's answers as columns (fuzzypi_sim.world: the tuples' fields, the same doubles).
+  m.def("joint_state_columns", [](nb::handle states, Mut q, Mut qd) {
+    const Py_ssize_t n = Py_ssize_t(q.size());
+    shaped(qd, size_t(n), "qd");
+    columns(states.ptr(), n, 0, 0, q.data(), "joint states");
+    columns(states.ptr(), n, 1, 0, qd.data(), "joint states");
+  }, nb::arg("states"), nb::arg("q"), nb::arg("qd"));
+  m.def("link_state_columns", [](nb::handle links, Mut com, Mut rot, Mut v, Mut w) {
+    const size_t n = com.size() / 3;
+    shaped(com, 3 * n, "com");
+    shaped(rot, 9 * n, "rot");
+    shaped(v, 3 * n, "v");
+    shaped(w, 3 * n, "w");
+    PyObject* seq = links.ptr();
+    columns(seq, Py_ssize_t(n), 0, 3, com.data(), "link states");
+    columns(seq, Py_ssize_t(n), 6, 3, v.data(), "link states (computeLinkVelocity=1)");
+    columns(seq, Py_ssize_t(n), 7, 3, w.data(), "link states (computeLinkVelocity=1)");
+    double quat[4];
+    for (size_t i = 0; i < n; ++i) {
+      PyObject* q = fast(PySequence_Fast_GET_ITEM(fast(PySequence_Fast_GET_ITEM(seq, Py_ssize_t(i)),
+                                                        2, "link states"),
+                                                   1),
+                         4, "link states");
+      for (int d = 0; d < 4; ++d) quat[d] = number(q, d);
+      fuzzypi::rotation_from_quaternion(quat, rot.data() + 9 * i);
+    }
+  }, nb::arg("links"), nb::arg("com"), nb::arg("rot"), nb::arg("v"), nb::arg("w"));
+  m.def("square_block", [](nb::handle rows, Py_ssize_t start, Mut out) {
+    const Py_ssize_t n = Py_ssize_t(std::lround(std::sqrt(double(out.size()))));
+    shaped(out, size_t(n * n), "out");
+    PyObject* seq = fast(rows.ptr(), start + n, "rows");
+    for (Py_ssize_t i = 0; i < n; ++i) {
+      PyObject* row = fast(PySequence_Fast_GET_ITEM(seq, start + i), start + n, "rows");
+      for (Py_ssize_t j = 0; j < n; ++j) out.data()[i * n + j] = number(row, start + j);
+    }
+  }, nb::arg("rows"), nb::arg("start"), nb::arg("out"));
+  m.def("rotation_from_quaternion", [](In q) {
+    need(q, 4, "quaternion");
+    double r[9];
+    fuzzypi::rotation_from_quaternion(q.data(), r);
+    return array(r, 9);
+  }, nb::arg("quaternion"));
 
   m.def("convex_hull", [](In points) {
     if (points.size() % 2) throw std::invalid_argument("convex_hull: (x, y) pairs");

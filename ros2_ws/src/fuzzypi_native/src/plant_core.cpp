@@ -125,6 +125,24 @@ void momentum_about(int n, const double* point, const double* mass, const double
   out[2] = sz;
 }
 
+void rotation_from_quaternion(const double q[4], double r[9]) {
+  const double x = q[0], y = q[1], z = q[2], w = q[3];
+  const double d = x * x + y * y + z * z + w * w, s = 2.0 / d;
+  const double xs = x * s, ys = y * s, zs = z * s;
+  const double wx = w * xs, wy = w * ys, wz = w * zs;
+  const double xx = x * xs, xy = x * ys, xz = x * zs;
+  const double yy = y * ys, yz = y * zs, zz = z * zs;
+  r[0] = 1.0 - (yy + zz);
+  r[1] = xy - wz;
+  r[2] = xz + wy;
+  r[3] = xy + wz;
+  r[4] = 1.0 - (xx + zz);
+  r[5] = yz - wx;
+  r[6] = xz - wy;
+  r[7] = yz + wx;
+  r[8] = 1.0 - (xx + yy);
+}
+
 namespace {
 
 using Point = std::pair<double, double>;

@@ -45,6 +45,10 @@ void momentum_about(int n, const double* point, const double* mass, const double
                     const double* com, const double* rot, const double* v, const double* w,
                     double out[3]);
 
+// The rotation matrix (row-major) of a quaternion (x, y, z, w), as PyBullet's
+// getMatrixFromQuaternion computes it (b3Matrix3x3::setRotation): normalised by 2 / |q|^2.
+void rotation_from_quaternion(const double q[4], double r[9]);
+
 // Counter-clockwise convex hull of 2-D points (Andrew's monotone chain, as
 // fuzzypi_sim.balance.convex_hull): xy holds n (x, y) pairs; the hull's pairs are returned.
 std::vector<double> convex_hull(const double* xy, int n);

@@ -98,7 +98,6 @@ import os
 import tempfile
 from collections import deque
 from collections.abc import Sequence
-from itertools import chain
 from pathlib import Path
 
 import fuzzypi_native
@@ -118,12 +117,6 @@ from fuzzypi_sim.settle_cache import SettleCache
 from fuzzypi_sim.state import WorldState
 
 __all__ = ['HumanoidWorld', 'WorldConfig', 'WorldState', 'noise_streams']
-
-
-def _rows(rows: Sequence[Sequence[float]], n: int, width: int) -> np.ndarray:
-    """``np.array(rows)`` of ``n`` rows of ``width`` floats (PyBullet's tuples), the same
-    values, without numpy's discovery of a nested sequence's shape."""
-    return np.fromiter(chain.from_iterable(rows), float, n * width).reshape(n, width)
 
 
 class HumanoidWorld(PhysicsClient):
@@ -275,9 +268,9 @@ class HumanoidWorld(PhysicsClient):
         state the next one starts from, and the one a control step measures) and after the
         world is placed or restored. Nothing else moves the joints between two reads."""
         states = pb.getJointStates(self.body, self._movable, physicsClientId=self._client)
-        self._q_list = [s[0] for s in states]
-        self._q = np.array(self._q_list)
-        self._qd = np.array([s[1] for s in states])
+        n = len(self._movable)
+        self._q, self._qd = np.empty(n), np.empty(n)  # each [s[0] for s in states], [s[1] ...]
+        fuzzypi_native.joint_state_columns(states, self._q, self._qd)
         self._damping_ready = False
 
     def prepare_step(self) -> None:
@@ -290,11 +283,13 @@ class HumanoidWorld(PhysicsClient):
 
     def _update_damping(self) -> None:
         """The servos' implicit upper-body damping at this posture (:mod:`fuzzypi_sim.servo`)."""
-        m = pb.calculateMassMatrix(self.body, self._q_list, physicsClientId=self._client)
+        m = pb.calculateMassMatrix(self.body, self._q.tolist(), physicsClientId=self._client)
         rows, cols = self._mass_block
         n = len(self._implicit)
-        if isinstance(rows, slice):  # only the block becomes an array: a third of the cost
-            self._servo.set_mass_block(_rows([row[cols] for row in m[rows]], n, n))
+        if isinstance(rows, slice):  # only the block becomes an array: m[rows][cols] in rows
+            m_u = np.empty((n, n))
+            fuzzypi_native.square_block(m, rows.start, m_u)
+            self._servo.set_mass_block(m_u)
         else:
             self._servo.set_mass_block(np.ascontiguousarray(np.array(m)[rows, cols]))
 
@@ -389,10 +384,14 @@ class HumanoidWorld(PhysicsClient):
         )
         n_ub = len(self._upper_body)
         ub = links[:n_ub]
-        com = _rows([s[0] for s in ub], n_ub, 3)
-        rot = _rows([pb.getMatrixFromQuaternion(s[1]) for s in ub], n_ub, 9).reshape(-1, 3, 3)
-        v = _rows([s[6] for s in ub], n_ub, 3)
-        w_links = _rows([s[7] for s in ub], n_ub, 3)
+        # the links' s[0], getMatrixFromQuaternion(s[1]), s[6] and s[7] as (n_ub, .) arrays
+        com, rot, v, w_links = (
+            np.empty((n_ub, 3)),
+            np.empty((n_ub, 3, 3)),
+            np.empty((n_ub, 3)),
+            np.empty((n_ub, 3)),
+        )
+        fuzzypi_native.link_state_columns(links, com, rot, v, w_links)
         t = ub[self._ub_torso]
         origin, quat, w = np.array(t[4]), np.array(t[5]), np.array(t[7])
         # the torso origin's velocity v_com + w x (origin - com), in plain floats: one vector
