@@ -71,23 +71,32 @@ class Stamp:
             raise ResultsPageError(f'the stamp has no {exc.args[0]!r}') from exc
 
 
+# What the pages' own runs write into the checkout: no change of the code that made the numbers.
+GENERATED_PATHS = ('docs/results', 'README.md')
+
+
 def git_commit(root: Path) -> str:
-    """``git rev-parse --short HEAD`` in ``root``; 'unknown' unless it is a git checkout."""
+    """``git rev-parse --short HEAD`` in ``root``, with ``-dirty`` appended when a tracked file
+    other than the generated pages (:data:`GENERATED_PATHS`) differs from it, so a page made from
+    uncommitted code says so; 'unknown' unless it is a git checkout."""
     if not (root / '.git').exists():
         return UNKNOWN
-    try:
-        result = subprocess.run(
-            ['git', 'rev-parse', '--short', 'HEAD'],
-            cwd=root,
-            capture_output=True,
-            text=True,
-            timeout=30,
-            check=False,
-        )
-    except (OSError, subprocess.TimeoutExpired):
+
+    def git(*args: str) -> subprocess.CompletedProcess[str] | None:
+        try:
+            return subprocess.run(
+                ['git', *args], cwd=root, capture_output=True, text=True, timeout=30, check=False
+            )
+        except (OSError, subprocess.TimeoutExpired):
+            return None
+
+    head = git('rev-parse', '--short', 'HEAD')
+    commit = head.stdout.strip() if head is not None and head.returncode == 0 else ''
+    if not commit:
         return UNKNOWN
-    commit = result.stdout.strip()
-    return commit if result.returncode == 0 and commit else UNKNOWN
+    exclude = [f':(exclude){path}' for path in GENERATED_PATHS]
+    diff = git('diff', '--quiet', 'HEAD', '--', '.', *exclude)
+    return f'{commit}-dirty' if diff is not None and diff.returncode == 1 else commit
 
 
 def cpu_model() -> str:
