@@ -403,8 +403,8 @@ def run() -> list[BenchResult]:
             'arm_controllers (ik+fuzzy), events, config/realtime.yaml',
             arm_controllers_graph('events', realtime=True),
         ),
+        # not with the EventsExecutor: rclpy 7.1's cannot run the sim (fuzzypi_bringup.composed)
         ('composed', 'composed sim+ik+fuzzy, single', composed_graph('single')),
-        ('composed_events', 'composed sim+ik+fuzzy, events', composed_graph('events')),
     ]
     # Every variant once, then the default graph and the realtime configuration again, in turn,
     # REPEATS times in all: this shared machine's speed drifts by tens of per cent within
@@ -504,7 +504,6 @@ def run() -> list[BenchResult]:
             '; sim_node and arm_controllers SCHED_FIFO 50, memory locked, idle CPUs polling',
         ),
         rate_row('composed', 'graph lockstep, sim+ik+fuzzy in 1 process, single'),
-        rate_row('composed_events', 'graph lockstep, sim+ik+fuzzy in 1 process, events'),
         BenchResult(
             'batch simulate_case (in process, no ROS)',
             b_rate,
