@@ -6,7 +6,9 @@ Every case runs on both engines from the same parameters (config/robot.yaml, con
 only ``engine`` differs), in process, with the very plants and the control step the graph runs:
 
 * standing, after the settle (no payload, and holding the paper's 5 kg tool): torso height,
-  centre of pressure, each foot's normal force;
+  centre of pressure, each foot's normal force, each the mean over ``STAND_WINDOW`` of standing
+  with the arm still (a snapshot would catch a sway that has not died out: MuJoCo's is less
+  damped), and the CoP's peak-to-peak over that window;
 * the arm's joint-velocity step response from the settled stance (no payload): a step of
   ``STEP_VELOCITY`` on the shoulder and elbow pitch joints, each joint's velocity after 0.1 s
   and 0.4 s as a fraction of its command;
@@ -58,6 +60,7 @@ REACH_CASE = 'mass_fuzzy_pi'
 PUSH_SCENARIO = 'config/scenarios/push_reach_5kg.yaml'
 PUSH_CONTROLLER = 'fuzzy_pi'
 PUSH_WINDOW = 2.0  # [s] from the push's start
+STAND_WINDOW = 2.0  # [s] of standing with the arm still after the settle, averaged
 STATIC_MM, STATIC_RATIO, TRACKING_RATIO = 2.0, 0.05, 0.01  # the issue's goals
 
 
@@ -94,17 +97,23 @@ def sim_parameters(engine: str, **overrides: Any) -> dict[str, Any]:
 
 
 def standing(engine: str, payload: float) -> dict[str, float]:
+    """The settled stance's figures, each averaged over ``STAND_WINDOW`` with the arm still."""
     config = WorldConfig.from_parameters(sim_parameters(engine, payload_mass=payload))
+    still = np.zeros(len(config.arm_joints))
     with closing(humanoid_world(config)) as world:
-        s = world.state()
-    cop, forces = s.cop, s.foot_forces
-    assert cop is not None and forces is not None
+        states = [world.step(still) for _ in range(round(STAND_WINDOW / config.control_period))]
+    if any(s.cop is None or s.foot_forces is None for s in states):
+        raise ValueError(f'the {engine} plant reports no centre of pressure or foot forces')
+    height = np.array([s.torso_position[2] for s in states])
+    cop = np.array([s.cop for s in states])
+    forces = np.array([s.foot_forces for s in states])
     return {
-        'torso height': 1e3 * float(s.torso_position[2]),
-        'CoP x': 1e3 * float(cop[0]),
-        'CoP y': 1e3 * float(cop[1]),
-        'left foot force': float(forces[0]),
-        'right foot force': float(forces[1]),
+        'torso height': 1e3 * float(height.mean()),
+        'CoP x': 1e3 * float(cop[:, 0].mean()),
+        'CoP y': 1e3 * float(cop[:, 1].mean()),
+        'left foot force': float(forces[:, 0].mean()),
+        'right foot force': float(forces[:, 1].mean()),
+        'CoP x peak-to-peak': 1e3 * float(np.ptp(cop[:, 0])),
     }
 
 
@@ -185,6 +194,7 @@ CASES: list[tuple[str, Callable[[str], Mapping[str, float]], dict[str, tuple[str
             'CoP y': ('mm', 'abs', STATIC_MM),
             'left foot force': ('N', 'rel', STATIC_RATIO),
             'right foot force': ('N', 'rel', STATIC_RATIO),
+            'CoP x peak-to-peak': ('mm', '', 0.0),  # the sway left: reported as it is
         },
     ),
     (
@@ -196,6 +206,7 @@ CASES: list[tuple[str, Callable[[str], Mapping[str, float]], dict[str, tuple[str
             'CoP y': ('mm', 'abs', STATIC_MM),
             'left foot force': ('N', 'rel', STATIC_RATIO),
             'right foot force': ('N', 'rel', STATIC_RATIO),
+            'CoP x peak-to-peak': ('mm', '', 0.0),  # the sway left: reported as it is
         },
     ),
     (
