@@ -211,15 +211,19 @@ def test_arm_world_names_what_is_wrong(arm):
         make_world(arm, urdf_path='pybullet_data://no_such/robot.urdf')
 
 
-def reach(arm: str, mode: str) -> dict[str, np.ndarray]:
+def reach(arm: str, mode: str, duration: float = REACH_DURATION) -> dict[str, np.ndarray]:
     """The arm's reach in closed loop, one control step as the batch runner runs the humanoid's:
     the world's state k, stamped k * control_period, through ``ControlStep`` (IKStep ->
-    ControllerStep -> IKStep), its joint velocities through ``check_command`` into the world."""
+    ControllerStep -> IKStep), its joint velocities through ``check_command`` into the world.
+    It ends as a lockstep graph with ``stop_after: duration`` does: the state of ``duration`` is
+    the last, answered but not stepped. Per state: the controller's axes, the plant's joints
+    (``positions``, ``velocities``, ``efforts``, every movable joint) and the answer (``qdot``)."""
     f = files(arm)
     ik = node_parameters('ik_node', f['ik_node'])
     ctl = node_parameters('fuzzy_pi_node', f['fuzzy_pi_node'], {'mode': mode})
     control = ControlStep(ik_step(ik), controller_step(ctl))
-    rows: dict[str, list] = {k: [] for k in ('desired', 'measured', 'kp', 'ki', 'refused')}
+    keys = ('desired', 'measured', 'kp', 'ki', 'refused', 'positions', 'velocities', 'efforts')
+    rows: dict[str, list] = {k: [] for k in (*keys, 'qdot')}
     verdicts = []
     with make_world(arm) as world:
         period = period_ns(world.robot.control_period)
@@ -240,7 +244,11 @@ def reach(arm: str, mode: str) -> dict[str, np.ndarray]:
             rows['kp'].append([a.kp for a in axes])
             rows['ki'].append([a.ki for a in axes])
             rows['refused'].append(result.answer.reason is not None)
-            if stamp >= period_ns(REACH_DURATION):
+            rows['positions'].append(state.positions)
+            rows['velocities'].append(state.velocities)
+            rows['efforts'].append(state.efforts)
+            rows['qdot'].append(result.answer.qdot)
+            if stamp >= period_ns(duration):
                 break
             check = check_command(result.answer.qdot, world.velocity_limits)
             verdicts.append(check.verdict)
@@ -252,6 +260,7 @@ def reach(arm: str, mode: str) -> dict[str, np.ndarray]:
     out['error'] = out['desired'] - out['measured']
     out['verdicts'] = np.array(verdicts)
     out['pybullet_ee'] = T_ee[:3, 3]
+    out['joint_names'] = np.array(world.joint_names)
     return out
 
 

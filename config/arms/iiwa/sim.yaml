@@ -1,7 +1,13 @@
 # The fixed-base arm world of the iiwa (fuzzypi_sim/arm_world.py, ArmWorldConfig), read with
-# config/arms/iiwa/robot.yaml. One '/**' section, as config/sim.yaml.
+# config/arms/iiwa/robot.yaml. One '/**' section, as config/sim.yaml: sim_node's file
+#   scripts/run_node.sh fuzzypi_sim sim_node --ros-args \
+#       --params-file config/arms/iiwa/robot.yaml --params-file config/arms/iiwa/sim.yaml
+# The driver's own parameters (mode, stop_after, lockstep_min_subscribers, ...) keep the defaults
+# config/sim.yaml repeats (fuzzypi_sim/parameters.py); set them with -p as for the humanoid.
 /**:
   ros__parameters:
+    # The kind of plant sim_node steps (fuzzypi_sim/plants.py): this arm, not the humanoid.
+    plant: arm
     # Start posture, arm_joints order [rad]: shoulder forward (0.5), elbow bent (-1.6), wrist
     # (1.0) so the flange points down 0.55 m in front of the base and 0.45 m up. Every joint is
     # >= 0.5 rad from its limits; the position Jacobian's condition number is 2.4 (singular values

@@ -3,6 +3,7 @@
 #   --params-file config/arms/panda/robot.yaml --params-file config/ik.yaml         (ik_node)
 #   --params-file config/arms/panda/robot.yaml --params-file config/fuzzy_pi.yaml \
 #       --params-file config/arms/fuzzy_pi.yaml                                     (fuzzy_pi_node)
+#   --params-file config/arms/panda/robot.yaml --params-file config/arms/panda/sim.yaml  (sim_node)
 #   config/arms/panda/robot.yaml + config/arms/panda/sim.yaml             (fuzzypi_sim.arm_world)
 /**:
   ros__parameters:

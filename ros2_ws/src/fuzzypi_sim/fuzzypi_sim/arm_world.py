@@ -2,7 +2,9 @@
 
 The plant for an arm bolted to the world (a KUKA iiwa, a Franka Panda, ...), with the same
 ``reset / step / state`` interface as :class:`~fuzzypi_sim.world.HumanoidWorld`, so the control
-step (``fuzzypi_control.control_step.ControlStep``) drives either unchanged::
+step (``fuzzypi_control.control_step.ControlStep``) drives either unchanged, and a
+:class:`~fuzzypi_sim.state.Plant`, so ``sim_node`` drives it over DDS (``plant: arm``, which
+config/arms/<arm>/sim.yaml sets; :func:`fuzzypi_sim.plants.arm_world`)::
 
     # values: config/arms/<arm>/robot.yaml + sim.yaml, flat (fuzzypi_experiments.params)
     with ArmWorld.from_parameters(values) as world:
@@ -18,6 +20,8 @@ parameters. What a fixed base changes against the humanoid:
 * No balance: the upper-body angular momentum of the driver contract is the humanoid's, and
   here it is reported as zero. A controller on this plant holds its momentum input at ZO
   (``fuzzy_pi_node`` ``momentum_input: none``); the PI never reads it. Nothing ever falls.
+  No feet either: no centre of pressure, no support polygon (``WorldState.cop`` and
+  ``support_polygon`` None, so a driver publishes no ``/support/*``), and no torso twist.
 
 Physics: PyBullet DIRECT, gravity, fixed ``physics_step``, no link damping, no self-collision,
 inertias from the URDF. Every arm joint is velocity-servoed by PyBullet's velocity motor (an
@@ -217,6 +221,12 @@ class ArmWorld(PhysicsClient):
             imu_linear_acceleration=R.T @ np.array([0.0, 0.0, GRAVITY]),
             angular_momentum=zero.copy(),
             fallen=False,
+        )
+
+    def __str__(self) -> str:
+        return (
+            f'fixed-base arm plant (PyBullet): {self.robot.urdf_path}, {self.robot.base_link} -> '
+            f'{self.robot.ee_link}, {len(self._arm)} arm joints of {len(self.joint_names)} movable'
         )
 
     @property

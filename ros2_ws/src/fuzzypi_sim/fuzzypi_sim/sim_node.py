@@ -1,17 +1,26 @@
-"""``sim_node``: the simulated humanoid behind the driver contract (see fuzzypi_sim/README.md).
+"""``sim_node``: a simulated robot behind the driver contract (see fuzzypi_sim/README.md).
 
 Parameters: those of :class:`fuzzypi_sim.driver_core.DriverParams` (mode, stop_after, ...), the
-shared robot ones (urdf_path, base_link, ee_link, arm_joints, control_period) and every field of
-:class:`fuzzypi_sim.config.WorldConfig` (engine, physics_step, payload_mass, hold_gains.<joint>,
-mujoco.<option>, ...), all in config/sim.yaml. ``engine`` picks the plant: PyBullet's
-(the default) or MuJoCo's (:func:`fuzzypi_sim.plants.humanoid_world`). Run it with use_sim_time
-false: it is the clock.
+shared robot ones (urdf_path, base_link, ee_link, arm_joints, control_period), ``plant`` (the
+kind of robot, :data:`fuzzypi_sim.plants.PLANTS`) and the plant's own:
+
+* ``plant: humanoid`` (the default; config/robot.yaml + config/sim.yaml): every field of
+  :class:`fuzzypi_sim.config.WorldConfig` (engine, physics_step, payload_mass,
+  hold_gains.<joint>, mujoco.<option>, ...). ``engine`` picks the physics: PyBullet's (the
+  default) or MuJoCo's (:func:`fuzzypi_sim.plants.humanoid_world`).
+* ``plant: arm`` (config/arms/<arm>/robot.yaml + config/arms/<arm>/sim.yaml, which sets it): a
+  fixed-base arm, every field of :class:`fuzzypi_sim.arm_world.ArmWorldConfig` (initial_arm,
+  physics_step, solver_iterations; :func:`fuzzypi_sim.plants.arm_world`).
+
+Run it with use_sim_time false: it is the clock.
 """
 
 from __future__ import annotations
 
 from dataclasses import fields
+from typing import Any
 
+from fuzzypi_common.parameters import RobotParameters, declare
 from rclpy.node import Node
 
 from fuzzypi_sim.config import (
@@ -22,8 +31,9 @@ from fuzzypi_sim.config import (
     WorldConfig,
 )
 from fuzzypi_sim.driver import run
+from fuzzypi_sim.errors import SimConfigError
 from fuzzypi_sim.parameters import LOOSE
-from fuzzypi_sim.plants import humanoid_world
+from fuzzypi_sim.plants import PLANTS, arm_world, humanoid_world
 from fuzzypi_sim.state import Plant
 
 
@@ -51,8 +61,23 @@ def world_config(node: Node) -> WorldConfig:
     return WorldConfig.from_parameters(values)
 
 
+def arm_parameters(node: Node) -> dict[str, Any]:
+    """Declare the fixed-base arm's parameters on ``node`` (the robot's, RobotParameters, and the
+    world's, ArmWorldConfig: their defaults, none for a required one) and return their values,
+    for ArmWorld.from_parameters (which names the key of a missing or bad one)."""
+    from fuzzypi_sim.arm_world import ArmWorldConfig  # PyBullet's: loaded for an arm only
+
+    return {**declare(node, RobotParameters), **declare(node, ArmWorldConfig)}
+
+
 def make_world(node: Node) -> Plant:
-    """The plant of the node's parameters, on the engine its ``engine`` parameter names."""
+    """The plant of the node's parameters: the kind its ``plant`` parameter names, the humanoid
+    on the engine its ``engine`` parameter names."""
+    plant = node.declare_parameter('plant', PLANTS[0]).value
+    if plant == 'arm':
+        return arm_world(arm_parameters(node))
+    if plant != 'humanoid':
+        raise SimConfigError(f'plant must be one of {list(PLANTS)}, got {plant!r}')
     return humanoid_world(world_config(node))
 
 
