@@ -5,7 +5,7 @@ ENV := source scripts/env.sh
 PYTEST_ARGS ?=
 
 .PHONY: help setup test test-fast demo bench soak lint format lock clean reference replay-check study \
-	table2-anchor
+	study-mujoco parity table2-anchor
 
 help:
 	@echo "make setup   venv + pinned ROS 2 Jazzy wheels + colcon build (idempotent)"
@@ -15,6 +15,8 @@ help:
 	@echo "make bench   setup, then every benchmark: one table, results/bench.json"
 	@echo "make soak    setup, then 1 h sim in process + 10 min of the graph: results/soak.json"
 	@echo "make study   setup, then the default study: results/study/default/ (README: Studies)"
+	@echo "make study-mujoco  the default study on MuJoCo, then each verdict on both engines"
+	@echo "make parity  the same cases on PyBullet and MuJoCo: docs/results/engine_parity.md"
 	@echo "make lint    ruff check + format check + mypy on the ROS-free cores"
 	@echo "make reference     re-record tests/data/reference_run (a behaviour change on purpose)"
 	@echo "make replay-check  today's code against the committed reference run"
@@ -52,6 +54,19 @@ soak: setup
 STUDY_ARGS ?=
 study: setup
 	@$(ENV) && scripts/run_node.sh fuzzypi_studies study config/studies/default.yaml --docs docs/results $(STUDY_ARGS)
+
+# The default study on MuJoCo (config/studies/mujoco.yaml: only the engine differs), then each
+# of its verdicts beside the default study's (run `make study` first): results/study/mujoco/,
+# docs/results/study_mujoco.md and docs/results/study_engines.md.
+study-mujoco: setup
+	@$(ENV) && scripts/run_node.sh fuzzypi_studies study config/studies/mujoco.yaml --docs docs/results $(STUDY_ARGS) && \
+	  scripts/run_node.sh fuzzypi_studies study --compare-engines results/study/default results/study/mujoco \
+	    --out docs/results/study_engines.md
+
+# The same cases on both physics engines, each figure as measured (docs/reproducibility.md):
+# results/engine_parity.json and the generated page docs/results/engine_parity.md (~2 min).
+parity: setup
+	@$(ENV) && scripts/run_node.sh fuzzypi_experiments engine_parity --out results/engine_parity.json --docs docs/results
 
 # The committed reference run (2 s of the 5 kg Fuzzy-PI reach) that replay_check guards: any
 # change of the controller's or the IK's numbers shows here. Re-record it only on purpose.
