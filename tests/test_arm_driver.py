@@ -24,7 +24,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from test_arms import ARMS, REACH_DURATION, files, reach, robot_of
 
-pytestmark = pytest.mark.graph
+pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 # Every message the graph sends, kept: the writer waits for this reader rather than drop one.
 KEEP_ALL = QoSProfile(
@@ -32,7 +32,9 @@ KEEP_ALL = QoSProfile(
 )
 MODE = 'fuzzy_pi'
 START_TIMEOUT = 30.0  # s for the controllers to come up and match (a loaded 2-CPU machine)
-RUN_TIMEOUT = 40.0  # s of wall time for the sim's 1251 lockstep steps, start included
+# s of wall time for the sim's 1251 lockstep steps, its start included: measured 13-15 s on the
+# 2 CPUs at a load average of 6, 33 s at 10
+RUN_TIMEOUT = 120.0
 # [m] the hand's distance from the target at the end, 1 s after the trajectory stopped there:
 # measured 21.2 mm on both arms (from 229 mm at the start). The Fuzzy-PI's integrators overshoot
 # the stop (z swings through -28 mm at 6 s) and settle slowly; this is the controller's, and the

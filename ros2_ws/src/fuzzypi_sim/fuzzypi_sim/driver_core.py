@@ -1,8 +1,9 @@
 """The ROS-free core of a driver node: lockstep and realtime stepping, counters, status.
 
-A driver owns a *plant* (:class:`~fuzzypi_sim.state.Plant`: ``HumanoidWorld`` or
-``KinematicArm``) and honours the driver contract (docs/driver-contract.md): it publishes the state
-of control step k stamped t_k = k * control_period, and takes one arm velocity command per step
+A driver owns a *plant* (:class:`~fuzzypi_sim.state.Plant`: ``HumanoidWorld``,
+``MujocoWorld``, ``ArmWorld`` or ``KinematicArm``) and honours the driver contract
+(docs/driver-contract.md): it publishes the state of control step k stamped
+t_k = k * control_period, and takes one arm velocity command per step
 (``/arm_controller/commands``, rad/s, ``arm_joints`` order). :class:`DriverCore` is that
 behaviour without rclpy; the node (:mod:`fuzzypi_sim.driver`) only wires topics, timers and the
 reset service to it and turns what it publishes into messages (:mod:`fuzzypi_sim.messages`).

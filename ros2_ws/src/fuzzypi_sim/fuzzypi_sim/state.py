@@ -1,7 +1,8 @@
 """What a plant is and what it reports: :class:`Plant` and :class:`WorldState` (no ROS, no physics).
 
 The humanoid on PyBullet (:class:`~fuzzypi_sim.world.HumanoidWorld`) and on MuJoCo
-(:class:`~fuzzypi_sim.mujoco_world.MujocoWorld`) and the kinematic
+(:class:`~fuzzypi_sim.mujoco_world.MujocoWorld`), the fixed-base arm
+(:class:`~fuzzypi_sim.arm_world.ArmWorld`) and the kinematic
 :class:`~fuzzypi_sim.kinematic.KinematicArm` all satisfy :class:`Plant`: a driver node steps
 any of them and publishes the :class:`WorldState` it returns.
 """
