@@ -4,6 +4,9 @@
 
 duration: 10.0        # s of sim time: the reach of Figs. 6-8
 metric_start: 6.0     # Table 2 averages |deviation| from 6 s into the motion on
+# Graph runs at once (run_experiment --jobs overrides it), at most one per CPU; each its own
+# processes, DDS domain, bag and logs. Lockstep runs: the numbers are the same for any value.
+jobs: 2
 
 # Condition name -> sim_node payload_mass [kg]. The paper's tool is 5.0 kg (Section 5).
 conditions:

@@ -3,9 +3,11 @@ graph: small Python children started through a stand-in for scripts/run_node.sh,
 
 from __future__ import annotations
 
+import io
 import signal
 import sys
 import textwrap
+import threading
 import time
 from pathlib import Path
 
@@ -310,7 +312,7 @@ def test_a_bag_that_missed_the_start_of_a_topic_fails_its_run_at_once(
     ]
     runs = []
 
-    def graph_run(run, experiment, interrupt, stall):
+    def graph_run(run, experiment, interrupt, stall, board):
         runs.append(run.name)
         _bag_metadata(run.bag, outcomes.pop(0))
         return True
@@ -327,3 +329,104 @@ def test_a_bag_that_missed_the_start_of_a_topic_fails_its_run_at_once(
     assert (
         'FAILED: the recorder matched the publishers of /fuzzy_pi/state (93 message(s) missed) late'
     ) in err
+
+
+def test_claimed_dds_domains_are_never_shared(tmp_path):
+    """Two claims (two runners, or two graphs of one) never get one domain: each domain is held
+    by a lock until released; a full range is a clear error; a released domain is free again."""
+    runner_range = supervisor.DOMAIN_RANGES['run_experiment']
+    first = supervisor.claim_domains('run_experiment', 2, seed=29, lock_dir=tmp_path)
+    assert first.ids == [229, 200]  # from 200 + 29 % 30 on, round the range
+    second = supervisor.claim_domains('run_experiment', 3, seed=29, lock_dir=tmp_path)
+    assert second.ids == [201, 202, 203]  # the same start: past the held ones
+    rest = supervisor.claim_domains('run_experiment', 25, seed=0, lock_dir=tmp_path)
+    held = [*first.ids, *second.ids, *rest.ids]
+    assert sorted(held) == list(runner_range)  # every domain once, none twice
+    with pytest.raises(SupervisorError, match=r'1 DDS domain\(s\) of 200-229 wanted, 0 free'):
+        supervisor.claim_domains('run_experiment', 1, lock_dir=tmp_path)
+    second.release()
+    with supervisor.claim_domains('run_experiment', 3, seed=0, lock_dir=tmp_path) as again:
+        assert again.ids == [201, 202, 203]
+    assert supervisor.claim_domains(
+        'run_experiment', 1, seed=2, exclude=[201, 202], lock_dir=tmp_path
+    ).ids == [203]
+    first.release()
+    rest.release()
+
+
+def test_graph_runs_at_once_get_domains_no_other_holds(monkeypatch):
+    """run_experiment's domains for --jobs N: the caller's (a test run's: 100-199) for the first,
+    then N - 1 of the runner's range that no one else holds; never the caller's twice, never one
+    of the tests' range; --own-domain: all N claimed."""
+    tests = supervisor.DOMAIN_RANGES['tests']
+    runner_range = supervisor.DOMAIN_RANGES['run_experiment']
+    env = {'ROS_DOMAIN_ID': '150'}
+    domains, claim = runner.choose_domains(env, own=False, jobs=3)
+    with claim:
+        assert domains[0] == '150' and env['ROS_DOMAIN_ID'] == '150'
+        assert len(set(domains)) == 3
+        assert all(int(d) in runner_range for d in domains[1:])
+        assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+        # a second runner at the same time (the same pid's pick) gets none of them
+        other, other_claim = runner.choose_domains({}, own=True, jobs=2, seed=int(domains[1]) - 200)
+        with other_claim:
+            assert not set(other) & set(domains)
+            assert not any(int(d) in tests for d in other)
+    # a given domain of the runner's own range is not claimed again for the second run
+    given = {'ROS_DOMAIN_ID': '205'}
+    domains, claim = runner.choose_domains(given, own=False, jobs=2, seed=5)
+    with claim:
+        assert domains[0] == '205' and domains[1] != '205'
+    domains, claim = runner.choose_domains({'ROS_DOMAIN_ID': '150'}, own=True, jobs=1)
+    with claim:
+        assert len(domains) == 1 and int(domains[0]) in runner_range
+
+
+def test_runs_at_once_never_share_a_domain(tmp_path, monkeypatch):
+    """run_all with two workers: each run gets its worker's domain, two runs at work at the same
+    time never hold one domain, every run is made once; a failed run lets no other start."""
+    cases = experiment_cases()[0]
+    runs = [Run(c, tmp_path / c.name, tmp_path / '.logs' / c.name) for c in cases]
+    lock = threading.Lock()
+    at_work: dict[str, str] = {}
+    seen: list[tuple[str, str]] = []
+    overlaps = []
+
+    def graph_run(run, experiment, interrupt, stall, board):
+        with lock:
+            assert run.domain not in at_work.values(), (run, at_work)
+            at_work[run.name] = run.domain
+            overlaps.append(len(at_work))
+            seen.append((run.name, run.domain))
+        time.sleep(0.05)
+        with lock:
+            del at_work[run.name]
+        return run.name != 'mass_pi'
+
+    monkeypatch.setattr(runner, 'run_recorded', graph_run)
+    board = runner.Board(io.StringIO())
+    ok = runner.run_all(runs[:3], ['201', '202'], None, runner.Interrupt(), 60.0, board)
+    assert ok
+    assert sorted(n for n, _ in seen) == sorted(r.name for r in runs[:3])
+    assert {d for _, d in seen} == {'201', '202'}
+    assert max(overlaps) == 2  # two at once
+    seen.clear()
+    # runs[3] is mass_pi: it fails; the one at work beside it ends, no other starts after it
+    assert not runner.run_all(runs, ['201', '202'], None, runner.Interrupt(), 60.0, board)
+    names = [n for n, _ in seen]
+    assert sorted(names[:4]) == sorted(r.name for r in runs[:4])
+    assert len(names) in (4, 5)  # the fifth only if it was taken before mass_pi failed
+    assert runs[5].name not in names
+
+
+def test_the_board_shows_every_run_at_work_on_one_line():
+    out = io.StringIO()
+    board = runner.Board(out)
+    board.show('no_mass_pi', 'sim time  1.00 / 10.0 s')
+    board.show('mass_pi', 'sim time  0.00 / 10.0 s')
+    assert board.line() == '[no_mass_pi] sim time  1.00 / 10.0 s  [mass_pi] sim time  0.00 / 10.0 s'
+    board.say('[no_mass_pi] done', finished='no_mass_pi')
+    assert board.line() == '[mass_pi] sim time  0.00 / 10.0 s'
+    text = out.getvalue()
+    assert '\n[no_mass_pi] done\n' in text.replace('\r', '\n')
+    assert text.rsplit('\r', 1)[-1].rstrip() == '[mass_pi] sim time  0.00 / 10.0 s'

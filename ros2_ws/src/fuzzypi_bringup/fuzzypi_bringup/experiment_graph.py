@@ -51,15 +51,17 @@ class Experiment:
     realtime: bool = False  # --realtime: the sim on the wall clock, arm_controllers
     load: int = 0  # --load: CPU hogs per CPU beside each realtime run (benchmarks.load)
     engine: str | None = None  # --engine: the sim's physics engine (None: config/sim.yaml's)
+    jobs: int = 1  # the file's `jobs`: lockstep graph runs at once (run_experiment --jobs)
 
 
 @dataclass(frozen=True)
 class Run:
-    """One graph run: a case, where its bag and its logs go."""
+    """One graph run: a case, where its bag and its logs go, the DDS domain of its nodes."""
 
     case: Case
     bag: Path
     log_dir: Path
+    domain: str | None = None  # ROS_DOMAIN_ID of every node of the run (None: the runner's)
 
     @property
     def name(self) -> str:
@@ -81,6 +83,7 @@ def load_experiment(
         topics = doc.get('record_topics') or []
         recorder = dict(doc.get('recorder') or {})
         estimator_topics = tuple((doc.get('estimator') or {}).get('record_topics') or [])
+        jobs = doc.get('jobs', 1)
     except (yaml.YAMLError, KeyError, TypeError, AttributeError, ValueError) as exc:
         raise ExperimentError(f'{file}: not a valid experiment file: {exc!r}') from exc
     try:
@@ -89,9 +92,17 @@ def load_experiment(
         raise ExperimentError(f'duration must be a number of seconds, got {duration!r}') from None
     if not isinstance(topics, list) or not all(isinstance(t, str) for t in topics):
         raise ExperimentError(f'{file}: record_topics must be a list of topic names')
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ExperimentError(f'{file}: jobs must be a whole number >= 1, got {jobs!r}')
     recorder_parameters = tuple((str(k), str(v)) for k, v in recorder.items())
     return Experiment(
-        file, cases, duration, tuple(topics), recorder_parameters, tuple(map(str, estimator_topics))
+        file,
+        cases,
+        duration,
+        tuple(topics),
+        recorder_parameters,
+        tuple(map(str, estimator_topics)),
+        jobs=jobs,
     )
 
 

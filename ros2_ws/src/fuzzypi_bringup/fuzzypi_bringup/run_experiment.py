@@ -12,10 +12,16 @@ condition too, ``fuzzy_pi_node --params-file <file>`` after config/fuzzy_pi.yaml
 ``ik_node`` the same file after config/ik.yaml: a family with ``ik_parameters`` has its section
 there), to ``bags/<condition>_<controller>/``.
 
-    run_experiment [--only <run>]... [--no-estimator] [--no-tuned] [--no-analysis]
+    run_experiment [--only <run>]... [--no-estimator] [--no-tuned] [--no-analysis] [--jobs N]
         [--experiment config/experiment.yaml] [--bags bags] [--results results] [--duration S]
         [--docs DIR [--readme README.md]] [--view [--view-port PORT]] [--realtime [--load N]]
         [--engine pybullet|mujoco]
+
+``--jobs N`` runs N graphs at once (default: the experiment file's ``jobs``, at most one per
+CPU; 1 with ``--realtime`` or ``--view``), each a graph of its own processes in a DDS domain of
+its own, with its own bag and logs. A lockstep run's numbers do not depend on the wall clock, so
+they are the same whatever N is; only the wall time changes. The progress line shows every run at
+work (``[run] sim time t / d s``, side by side).
 
 ``--realtime`` runs the same graph against the wall clock, as a real robot's driver ticks:
 ``sim_node`` in realtime mode, ``ik_node`` and ``fuzzy_pi_node`` in one process
@@ -37,7 +43,8 @@ port: ``--view-port``), shown by ``config/foxglove_layout.json`` as a recorded b
 
 Ctrl-C (or SIGTERM), or any node dying, stops the whole graph (SIGINT, then SIGTERM, then SIGKILL,
 recorder last: :mod:`fuzzypi_bringup.supervisor`), leaves no process behind and keeps what was
-recorded; exit code 130 after Ctrl-C, 1 after a failed run. In lockstep the recorder subscribes
+recorded; with ``--jobs`` every graph at work. Exit code 130 after Ctrl-C, 1 after a failed run
+(the runs at work then end, no other starts). In lockstep the recorder subscribes
 ``/joint_states`` last (``bag_record`` ``start_topic``), once it has matched every other recorded
 topic's publisher and received every latched message, and the sim's step 0 waits for that
 subscription: so a bag holds every topic from step 0. A run whose bag still misses the start of
@@ -48,10 +55,13 @@ after step 0 fails, naming the topics; it is never run again. Node logs:
 stuck graph. Paths on the command line are the caller's, relative to where the caller stands; the
 nodes run in the project root.
 
-DDS: the graph gets a domain of its own (``domain_id('run_experiment')``) with ``--own-domain`` or
-when ``ROS_DOMAIN_ID`` is not set (scripts/run_experiment.sh passes ``--own-domain`` when the caller
-exported none, before scripts/env.sh gives the variable its default), and stays on loopback
-unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` says otherwise.
+DDS: each graph run at once has a domain no other holds (:func:`choose_domains`): the caller's
+``ROS_DOMAIN_ID`` for the first, unless ``--own-domain`` or none is set (scripts/run_experiment.sh
+passes ``--own-domain`` when the caller exported none, before scripts/env.sh gives the variable
+its default); every other one of the runner's range (200-229), locked for the runner's life
+(``supervisor.claim_domains``), so that neither two graphs of this runner nor those of two
+runners share one, and a test run's domain is never taken twice. Loopback unless
+``ROS_AUTOMATIC_DISCOVERY_RANGE`` says otherwise.
 """
 
 from __future__ import annotations
@@ -66,10 +76,13 @@ import subprocess
 import sys
 import threading
 import time
+import traceback
+from collections import deque
 from collections.abc import MutableMapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 from types import FrameType
+from typing import TextIO
 
 from fuzzypi_bag.errors import BagError
 from fuzzypi_bag.record_core import missed_at_start
@@ -88,10 +101,11 @@ from fuzzypi_bringup.experiment_graph import (
     load_experiment,
 )
 from fuzzypi_bringup.supervisor import (
+    DomainClaim,
     Graph,
     NodeExitedError,
     SupervisorError,
-    domain_id,
+    claim_domains,
     project_root,
     run_node_script,
 )
@@ -137,7 +151,7 @@ class Interrupt:
 
     def _handle(self, signum: int, frame: FrameType | None) -> None:
         self.event.set()
-        os.write(2, f'\n{PROG}: interrupted, stopping the graph\n'.encode())
+        os.write(2, f'\n{PROG}: interrupted, stopping every graph\n'.encode())
 
     def __bool__(self) -> bool:
         return self.event.is_set()
@@ -167,14 +181,71 @@ class Progress:
         return self.value
 
 
-def run_one(run: Run, experiment: Experiment, interrupt: Interrupt, stall_timeout: float) -> bool:
-    """One graph run, recorded to ``run.bag``; False (after saying why) if it failed."""
+class Board:
+    """What the runs at work are doing, on one line redrawn in place: ``[run] sim time t / d s``
+    for each, side by side in the order they started. :meth:`say` clears the line, prints a
+    message (a run done or failed) and draws the line again. Safe to use from several threads."""
+
+    def __init__(self, out: TextIO | None = None) -> None:
+        self._out = out  # None: sys.stdout of the moment
+        self.fields: dict[str, str] = {}
+        self._width = 0
+        self._lock = threading.Lock()
+
+    @property
+    def out(self) -> TextIO:
+        return self._out or sys.stdout
+
+    def show(self, name: str, text: str) -> None:
+        with self._lock:
+            self.fields[name] = text
+            self._draw()
+
+    def say(self, text: str, *, error: bool = False, finished: str | None = None) -> None:
+        """Print ``text`` on a line of its own (stderr with ``error``); ``finished``: that run
+        leaves the progress line."""
+        with self._lock:
+            if finished is not None:
+                self.fields.pop(finished, None)
+            if self._width:
+                self.out.write('\r' + ' ' * self._width + '\r')
+                self._width = 0
+                self.out.flush()
+            print(text, file=sys.stderr if error else self.out, flush=True)
+            self._draw()
+
+    def line(self) -> str:
+        return '  '.join(f'[{name}] {text}' for name, text in self.fields.items())
+
+    def _draw(self) -> None:
+        line = self.line()
+        if line or self._width:
+            self.out.write('\r' + line.ljust(self._width))
+            self.out.flush()
+        self._width = len(line)
+
+
+BOARD = Board()
+
+
+def run_one(
+    run: Run,
+    experiment: Experiment,
+    interrupt: Interrupt,
+    stall_timeout: float,
+    board: Board = BOARD,
+) -> bool:
+    """One graph run, recorded to ``run.bag``, its nodes in DDS domain ``run.domain`` (None: the
+    runner's); False (after saying why) if it failed."""
     shutil.rmtree(run.bag, ignore_errors=True)
     shutil.rmtree(run.log_dir, ignore_errors=True)
     run.log_dir.mkdir(parents=True)
     failed = ''
-    graph = Graph(run.log_dir, stop_last=(RECORDER,), cwd=project_root())
+    env = {} if run.domain is None else {'ROS_DOMAIN_ID': run.domain}
+    graph = Graph(run.log_dir, stop_last=(RECORDER,), env=env, cwd=project_root())
     hogs = None
+    if run.domain is not None:
+        board.say(f'[{run.name}] starting in ROS_DOMAIN_ID={run.domain}')
     try:
         for name, package, executable, args in graph_nodes(run, experiment):
             if name == SIM and experiment.realtime:  # it ticks once they are matched
@@ -197,11 +268,7 @@ def run_one(run: Run, experiment: Experiment, interrupt: Interrupt, stall_timeou
                 failed = f'no simulation progress for {stall_timeout:g} s'
             if failed:
                 break
-            print(
-                f'\r[{run.name}] sim time {float(t or 0):5.2f} / {experiment.duration} s',
-                end='',
-                flush=True,
-            )
+            board.show(run.name, f'sim time {float(t or 0):5.2f} / {experiment.duration} s')
             interrupt.event.wait(POLL)
         if not failed and sim.returncode != 0:
             failed = f'sim exited with code {sim.returncode}'
@@ -215,27 +282,31 @@ def run_one(run: Run, experiment: Experiment, interrupt: Interrupt, stall_timeou
         try:
             shutil.move(str(run.log_dir), str(run.bag / 'logs'))
         except OSError as exc:
-            print(f'\n{PROG}: logs left in {run.log_dir}: {exc}', file=sys.stderr)
+            board.say(f'{PROG}: logs left in {run.log_dir}: {exc}', error=True)
     if failed:
-        print(f'\n[{run.name}] FAILED: {failed} (logs: {run.bag}/logs)', file=sys.stderr)
+        text = f'[{run.name}] FAILED: {failed} (logs: {run.bag}/logs)'
+        board.say(text, error=True, finished=run.name)
         return False
-    print(f'\r[{run.name}] done: {experiment.duration} s of sim time recorded to {run.bag}')
+    text = f'[{run.name}] done: {experiment.duration} s of sim time recorded to {run.bag}'
+    board.say(text, finished=run.name)
     if experiment.realtime:
         try:
             figures = realtime_figures(run.bag)
         except (ValueError, BagError) as exc:
-            print(f'[{run.name}] realtime figures: {exc}', file=sys.stderr)
+            board.say(f'[{run.name}] realtime figures: {exc}', error=True)
         else:
             beside = f' beside {experiment.load} CPU hog(s) per CPU' if experiment.load else ''
-            print(f'[{run.name}] realtime{beside}: {figures.summary()}')
-            print(f'[{run.name}] stale ticks (steps): {figures.stale_steps()}')
+            board.say(f'[{run.name}] realtime{beside}: {figures.summary()}')
+            board.say(f'[{run.name}] stale ticks (steps): {figures.stale_steps()}')
     return True
 
 
-def run_recorded(run: Run, experiment: Experiment, interrupt: Interrupt, stall: float) -> bool:
+def run_recorded(
+    run: Run, experiment: Experiment, interrupt: Interrupt, stall: float, board: Board = BOARD
+) -> bool:
     """``run_one``, then the bag's check: every topic recorded from its first message and the
     nodes' effective parameters before step 0; False (after naming the topics) otherwise."""
-    if not run_one(run, experiment, interrupt, stall):
+    if not run_one(run, experiment, interrupt, stall, board):
         return False
     try:
         missed = {t: f'{n} message(s) missed' for t, n in missed_at_start(run.bag).items()}
@@ -243,16 +314,57 @@ def run_recorded(run: Run, experiment: Experiment, interrupt: Interrupt, stall: 
         # could not replay the run with the nodes' parameters.
         missed.update(dict.fromkeys(parameters_recorded_late(run.bag), 'stored after step 0'))
     except BagError as exc:
-        print(f'[{run.name}] FAILED: {exc}', file=sys.stderr)
+        board.say(f'[{run.name}] FAILED: {exc}', error=True)
         return False
     if missed:
         lost = ', '.join(f'{t} ({n})' for t, n in sorted(missed.items()))
-        print(
-            f'[{run.name}] FAILED: the recorder matched the publishers of {lost} late',
-            file=sys.stderr,
+        board.say(
+            f'[{run.name}] FAILED: the recorder matched the publishers of {lost} late', error=True
         )
         return False
     return True
+
+
+def run_all(
+    runs: Sequence[Run],
+    domains: Sequence[str],
+    experiment: Experiment,
+    interrupt: Interrupt,
+    stall: float,
+    board: Board = BOARD,
+) -> bool:
+    """The runs, in their order, as many at once as there are ``domains``: each worker takes the
+    next run not yet started and runs it in its own domain (:func:`run_recorded`). After a failed
+    run no other starts (those at work end); after an interrupt every run at work stops, keeping
+    its bag. True if every run was recorded whole."""
+    pending = deque(runs)
+    lock = threading.Lock()
+    failed = threading.Event()
+
+    def work(domain: str) -> None:
+        while not interrupt and not failed.is_set():
+            with lock:
+                if not pending:
+                    return
+                run = replace(pending.popleft(), domain=domain)
+            try:
+                ok = run_recorded(run, experiment, interrupt, stall, board)
+            except Exception:  # a bug of ours: say it, let nothing else start
+                board.say(f'[{run.name}] FAILED:\n{traceback.format_exc()}', error=True)
+                ok = False
+            if not ok:
+                failed.set()
+
+    workers = [
+        threading.Thread(target=work, args=(domain,), name=f'run_experiment-{domain}')
+        for domain in domains[: max(1, len(runs))]
+    ]
+    for worker in workers:
+        worker.start()
+    for worker in workers:
+        while worker.is_alive():  # in steps: the main thread still takes Ctrl-C at once
+            worker.join(POLL)
+    return not failed.is_set() and not pending
 
 
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
@@ -319,7 +431,14 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument(
         '--own-domain',
         action='store_true',
-        help="a DDS domain of the runner's own range, whatever ROS_DOMAIN_ID says",
+        help="DDS domains of the runner's own range, whatever ROS_DOMAIN_ID says",
+    )
+    parser.add_argument(
+        '--jobs',
+        type=int,
+        metavar='N',
+        help="graph runs at once, each in a DDS domain of its own (default: the experiment file's "
+        '`jobs`, at most one per CPU; 1 with --realtime or --view)',
     )
     parser.add_argument(
         '--engine',
@@ -346,18 +465,56 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         parser.error(f'--load must be >= 0, got {args.load}')
     if args.readme and not args.docs:
         parser.error('--readme needs --docs (the headline is made from the results pages)')
+    if args.jobs is not None and args.jobs < 1:
+        parser.error(f'--jobs must be >= 1, got {args.jobs}')
+    if args.jobs is not None and args.jobs > 1 and (args.realtime or args.view):
+        parser.error(
+            '--jobs > 1 runs lockstep graphs only: a --realtime run keeps the wall clock only '
+            'with the CPUs to itself, and --view has one bridge port'
+        )
     for key in ('experiment', 'bags', 'results', 'docs', 'readme'):  # the caller's paths
         if getattr(args, key) is not None:
             setattr(args, key, getattr(args, key).resolve())
     return args
 
 
-def choose_domain(env: MutableMapping[str, str], own: bool) -> None:
-    """A DDS domain of our own when asked or when the caller chose none; loopback unless the
-    caller chose."""
-    if own or not env.get('ROS_DOMAIN_ID'):
-        env['ROS_DOMAIN_ID'] = str(domain_id('run_experiment'))
+def cpu_count() -> int:
+    """The CPUs this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def resolve_jobs(asked: int | None, experiment: Experiment, runs: int) -> int:
+    """Graph runs at once: ``--jobs`` as asked, else the experiment file's ``jobs`` capped at one
+    per CPU (1 for --realtime or --view); never more than there are runs."""
+    if asked is not None:
+        jobs = asked
+    elif experiment.realtime or experiment.view:
+        jobs = 1
+    else:
+        jobs = min(experiment.jobs, cpu_count())
+    return max(1, min(jobs, runs))
+
+
+def choose_domains(
+    env: MutableMapping[str, str], own: bool, jobs: int, seed: int | None = None
+) -> tuple[list[str], DomainClaim]:
+    """A DDS domain for each of the ``jobs`` graphs at once, no two alike: the caller's
+    ``ROS_DOMAIN_ID`` for the first unless ``own`` or none is set; the others (all of them with
+    ``own``) claimed from the runner's range, each held by a lock until the claim is released or
+    the runner ends (:func:`supervisor.claim_domains`), so no other runner takes one of them. A
+    domain the caller gave (e.g. a test run's) is never claimed again. Sets ``env``'s
+    ``ROS_DOMAIN_ID`` to the first; loopback unless the caller chose."""
+    given = None if own else (env.get('ROS_DOMAIN_ID') or None)
+    fixed = [] if given is None else [given]
+    exclude = [int(given)] if given is not None and given.isdigit() else []
+    claim = claim_domains('run_experiment', jobs - len(fixed), seed=seed, exclude=exclude)
+    domains = [*fixed, *map(str, claim.ids)]
+    env['ROS_DOMAIN_ID'] = domains[0]
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    return domains, claim
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -365,12 +522,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     interrupt.install()
     try:
         args = parse_args(argv)
-        choose_domain(os.environ, args.own_domain)
-        print(
-            f'{PROG}: ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}, '
-            f'ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"]}',
-            flush=True,
-        )
         experiment = load_experiment(args.experiment, args.duration, args.estimator, args.tuned)
         if args.view_port is not None and not 0 < args.view_port < 65536:
             raise ExperimentError(f'--view-port must be 1..65535, got {args.view_port}')
@@ -394,20 +545,26 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f'--only {", ".join(unknown)}: no such run; the runs are {", ".join(names)}'
             )
         run_node = run_node_script()
+        runs = [
+            Run(case, args.bags / case.name, args.bags / '.logs' / case.name)
+            for case in experiment.cases
+            if not args.only or case.name in args.only
+        ]
+        jobs = resolve_jobs(args.jobs, experiment, len(runs))
+        domains, claim = choose_domains(os.environ, args.own_domain, jobs)
     except (ExperimentError, SupervisorError) as exc:
         print(f'{PROG}: {exc}', file=sys.stderr)
         return 2
+    at_once = f' (one per graph run at once: --jobs {jobs})' if jobs > 1 else ''
+    print(
+        f'{PROG}: ROS_DOMAIN_ID={",".join(domains)}{at_once}, '
+        f'ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"]}',
+        flush=True,
+    )
 
-    start, ok = time.monotonic(), True
-    for case in experiment.cases:
-        if args.only and case.name not in args.only:
-            continue
-        if interrupt:
-            break
-        run = Run(case, args.bags / case.name, args.bags / '.logs' / case.name)
-        if not run_recorded(run, experiment, interrupt, stall_timeout):
-            ok = False
-            break
+    start = time.monotonic()
+    with claim:  # the domains stay ours until every graph has stopped
+        ok = run_all(runs, domains, experiment, interrupt, stall_timeout)
     with contextlib.suppress(OSError):  # not there, or holds something we did not put there
         (args.bags / '.logs').rmdir()
     print(f'{PROG}: graph runs took {time.monotonic() - start:.0f} s', flush=True)

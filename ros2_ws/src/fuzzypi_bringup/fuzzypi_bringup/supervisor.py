@@ -25,23 +25,29 @@ caller             domains     rule
 scripts/env.sh     42          the default for a node started by hand
 benchmarks         60..99      ``domain_id('bench')``: 60 + pid % 40
 the test suite     100..199    tests/conftest.py: 100 + pid % 100
-run_experiment     200..229    ``domain_id('run_experiment')``: 200 + pid % 30
+run_experiment     200..229    ``claim_domains('run_experiment', jobs)``: one per graph
+                               run at once, from 200 + pid % 30 on, each locked
 =================  ==========  =====================================================
 
 Each applies only where the caller did not export ``ROS_DOMAIN_ID`` (the tests:
-``FUZZYPI_TEST_DOMAIN_ID``).
+``FUZZYPI_TEST_DOMAIN_ID``). :func:`claim_domains` holds each domain it gives by a lock file
+(``<tmp>/fuzzypi-domain-<id>.lock``, ``flock``), so that graphs run at once, by one runner or by
+several, never share one.
 """
 
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import os
 import signal
 import subprocess
+import tempfile
 import time
 from collections.abc import Collection, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import IO
 
 ROOT_VARIABLE = 'FUZZYPI_ROOT'  # set by scripts/env.sh
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGKILL)
@@ -79,6 +85,67 @@ def domain_id(caller: str, seed: int | None = None) -> int:
             f'no DDS domain range for {caller!r}; known: {", ".join(DOMAIN_RANGES)}'
         ) from None
     return ids[(os.getpid() if seed is None else seed) % len(ids)]
+
+
+DOMAIN_LOCK = 'fuzzypi-domain-{}.lock'  # in the temp folder: held while a graph uses the domain
+
+
+@dataclass
+class DomainClaim:
+    """DDS domains held by this process (:func:`claim_domains`) until :meth:`release` or its end."""
+
+    ids: list[int]
+    locks: list[IO[str]] = field(default_factory=list, repr=False)
+
+    def release(self) -> None:
+        for lock in self.locks:
+            lock.close()  # closing the file drops its flock
+        self.locks.clear()
+
+    def __enter__(self) -> DomainClaim:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+def claim_domains(
+    caller: str,
+    count: int,
+    seed: int | None = None,
+    exclude: Collection[int] = (),
+    lock_dir: str | os.PathLike[str] | None = None,
+) -> DomainClaim:
+    """``count`` DDS domains of ``caller``'s range that no other holder on this machine has, each
+    held by an ``flock`` on ``<lock_dir>/fuzzypi-domain-<id>.lock`` (default: the temp folder)
+    until released or this process ends, however it ends. The search starts at
+    :func:`domain_id` (``seed``: the pid) and goes round the range, skipping ``exclude`` (a domain
+    the caller has already, e.g. the one it was given)."""
+    first = domain_id(caller, seed)  # raises for an unknown caller
+    ids = DOMAIN_RANGES[caller]
+    folder = Path(lock_dir if lock_dir is not None else tempfile.gettempdir())
+    claim = DomainClaim([])
+    for k in range(len(ids)):
+        if len(claim.ids) >= count:
+            break
+        candidate = ids[(ids.index(first) + k) % len(ids)]
+        if candidate in exclude:
+            continue
+        lock = (folder / DOMAIN_LOCK.format(candidate)).open('w')  # held: closing it releases
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            lock.close()
+            continue
+        claim.ids.append(candidate)
+        claim.locks.append(lock)
+    if len(claim.ids) < count:
+        claim.release()
+        raise SupervisorError(
+            f'{count} DDS domain(s) of {ids.start}-{ids.stop - 1} wanted, {len(claim.ids)} free '
+            '(the others are held by graphs running on this machine, or given)'
+        )
+    return claim
 
 
 def project_root() -> Path:
