@@ -17,9 +17,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from fuzzypi_experiments.results_pages import make_stamp
+
 from fuzzypi_studies.jobs import study_engine
 from fuzzypi_studies.study_file import StudyError, load_study
-from fuzzypi_studies.summary import SCORE
+from fuzzypi_studies.summary import SCORE, project_root
 
 SUMMARY = 'summary.json'
 # What must be equal for two summaries to be one study on two engines.
@@ -170,9 +172,11 @@ def markdown(summaries: Sequence[Mapping[str, Any]], names: Sequence[str]) -> st
 
 
 def compare(paths: Sequence[Path], out: Path) -> str:
-    """Read the studies at ``paths``, write the table to ``out``; returns it."""
+    """Read the studies at ``paths``, write the table to ``out`` under a line saying where, when
+    and from what commit it was made (as the other generated pages); returns it."""
     summaries = [read_summary(p) for p in paths]
-    text = markdown(summaries, [str(p) for p in paths])
+    line = make_stamp(project_root()).line('study --compare-engines')
+    text = f'{line}\n\n' + markdown(summaries, [str(p) for p in paths])
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text)
     return text
