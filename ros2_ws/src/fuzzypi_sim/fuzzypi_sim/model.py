@@ -16,6 +16,7 @@ No physics engine in this module: the PyBullet and MuJoCo plants both build on i
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections import deque
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -296,3 +297,22 @@ def arm_command(values: Sequence[float] | np.ndarray, n: int) -> np.ndarray:
     if not np.isfinite(cmd).all():
         raise CommandError(f'arm command must be finite, got {cmd.tolist()}')
     return cmd
+
+
+class DelayedCommand:
+    """The arm command a humanoid plant applies in a control period: checked (:func:`arm_command`),
+    clamped to the arm's velocity limits, and ``transport_delay`` periods late (zero first)."""
+
+    def __init__(self, velocity_limits: np.ndarray, transport_delay: int) -> None:
+        self._limits, self._neg_limits = velocity_limits, -velocity_limits
+        n = len(velocity_limits)
+        self._pending = deque(np.zeros(n) for _ in range(transport_delay))
+
+    def __call__(self, values: Sequence[float] | np.ndarray) -> np.ndarray:
+        cmd = arm_command(values, len(self._limits))
+        # np.minimum(np.maximum(.)) is np.clip's values without its Python overhead
+        cmd = np.minimum(np.maximum(cmd, self._neg_limits), self._limits)
+        if not self._pending:
+            return cmd
+        self._pending.append(cmd)
+        return self._pending.popleft()

@@ -45,7 +45,6 @@ from __future__ import annotations
 
 import hashlib
 import xml.etree.ElementTree as ET
-from collections import deque
 from collections.abc import Sequence
 
 import fuzzypi_native
@@ -56,7 +55,7 @@ from fuzzypi_sim.balance import centre_of_pressure, support_polygon
 from fuzzypi_sim.config import GRAVITY, WorldConfig
 from fuzzypi_sim.errors import ModelError
 from fuzzypi_sim.model import (
-    arm_command,
+    DelayedCommand,
     block_of,
     index_of,
     joint_tables,
@@ -144,7 +143,7 @@ class MujocoWorld:
         self._build()
         self._noise = noise_streams(cfg.noise_seed)
         self._step = 0
-        self._pending = deque(np.zeros(len(self._arm)) for _ in range(cfg.transport_delay))
+        self._command = DelayedCommand(self.velocity_limits, cfg.transport_delay)
         settled = self._settle_cache.get(self._settle_key)
         if settled is None:
             self._settle()
@@ -188,7 +187,6 @@ class MujocoWorld:
         self._n_movable = len(t.movable)
         self._mass_block = block_of(dofs[t.implicit])
         self._mass = np.zeros((m.nv, m.nv))
-        self._neg_velocity_limits = -self.velocity_limits
         link_names = {j: name for name, j in t.link_index.items()}
         self._upper_body = np.array([self.body_of[link_names[j]] for j in t.upper_body])
         self.torso_body = self.body_of[cfg.base_link]
@@ -305,11 +303,7 @@ class MujocoWorld:
 
     def step(self, arm_velocity_command: Sequence[float] | np.ndarray) -> WorldState:
         """Advance one control period with the arm velocity command [rad/s, arm_joints order]."""
-        cmd = arm_command(arm_velocity_command, len(self._arm))
-        cmd = np.minimum(np.maximum(cmd, self._neg_velocity_limits), self.velocity_limits)
-        if self._pending:  # transport delay: the command of N steps ago acts now
-            self._pending.append(cmd)
-            cmd = self._pending.popleft()
+        cmd = self._command(arm_velocity_command)  # clamped, transport_delay periods late
         self._v_prev = self._v
         self.prepare_step()
         n = self.config.physics_steps

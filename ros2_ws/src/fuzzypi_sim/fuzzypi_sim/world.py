@@ -96,7 +96,6 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
-from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -108,7 +107,7 @@ from fuzzypi_sim.balance import centre_of_pressure, support_polygon
 from fuzzypi_sim.bullet import PhysicsClient, joint_infos, link_bodies
 from fuzzypi_sim.config import WorldConfig
 from fuzzypi_sim.errors import ModelError
-from fuzzypi_sim.model import arm_command, joint_tables, model_urdf_text
+from fuzzypi_sim.model import DelayedCommand, joint_tables, model_urdf_text
 from fuzzypi_sim.model import block_of as _block
 from fuzzypi_sim.momentum import momentum_about
 from fuzzypi_sim.sensors import encoder_reading, has_fallen, imu_reading, noise_streams
@@ -140,7 +139,7 @@ class HumanoidWorld(PhysicsClient):
         self._load_robot()
         self._noise = noise_streams(cfg.noise_seed)
         self._step = 0
-        self._pending = deque(np.zeros(len(self._arm)) for _ in range(cfg.transport_delay))
+        self._command = DelayedCommand(self.velocity_limits, cfg.transport_delay)
         settled = self._settle_cache.get(self._settle_key)
         if settled is None:
             self._settle()
@@ -208,7 +207,6 @@ class HumanoidWorld(PhysicsClient):
         )
         self._servo = joint_servos(t, cfg.physics_step)
         self._mass_block = _block(self._implicit + 6)  # the floating base's 6 DoF come first
-        self._neg_velocity_limits = -self.velocity_limits
         dyn = [pb.getDynamicsInfo(self.body, j, physicsClientId=c) for j in self._upper_body]
         self._ub_mass = np.array([d[0] for d in dyn])
         self._ub_inertia = np.array([d[2] for d in dyn])
@@ -311,11 +309,7 @@ class HumanoidWorld(PhysicsClient):
 
     def step(self, arm_velocity_command: Sequence[float] | np.ndarray) -> WorldState:
         """Advance one control period with the arm velocity command [rad/s, arm_joints order]."""
-        cmd = arm_command(arm_velocity_command, len(self._arm))
-        cmd = np.minimum(np.maximum(cmd, self._neg_velocity_limits), self.velocity_limits)
-        if self._pending:  # transport delay: the command of N steps ago acts now
-            self._pending.append(cmd)
-            cmd = self._pending.popleft()
+        cmd = self._command(arm_velocity_command)  # clamped, transport_delay periods late
         self._v_prev = self._v
         self.prepare_step()
         n = self.config.physics_steps
