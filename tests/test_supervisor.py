@@ -424,6 +424,9 @@ def test_the_board_shows_every_run_at_work_on_one_line():
     board = runner.Board(out)
     board.show('no_mass_pi', 'sim time  1.00 / 10.0 s')
     board.show('mass_pi', 'sim time  0.00 / 10.0 s')
+    drawn = out.getvalue()
+    board.show('mass_pi', 'sim time  0.00 / 10.0 s')
+    assert out.getvalue() == drawn  # nothing new, nothing drawn
     assert board.line() == '[no_mass_pi] sim time  1.00 / 10.0 s  [mass_pi] sim time  0.00 / 10.0 s'
     board.say('[no_mass_pi] done', finished='no_mass_pi')
     assert board.line() == '[mass_pi] sim time  0.00 / 10.0 s'

@@ -197,9 +197,11 @@ class Board:
         return self._out or sys.stdout
 
     def show(self, name: str, text: str) -> None:
+        """Run ``name`` is at ``text``; the line is drawn again only if that changed it."""
         with self._lock:
-            self.fields[name] = text
-            self._draw()
+            if self.fields.get(name) != text:
+                self.fields[name] = text
+                self._draw()
 
     def say(self, text: str, *, error: bool = False, finished: str | None = None) -> None:
         """Print ``text`` on a line of its own (stderr with ``error``); ``finished``: that run
