@@ -198,6 +198,7 @@ def test_analyze_adds_the_other_engine_and_leaves_the_rest_of_the_report_as_it_w
     for run, (condition, controller) in enumerate((c, k) for c in CONDITIONS for k in CONTROLLERS):
         write_run(tmp_path / 'bags' / f'{condition}_{controller}', ts, run, controller)
     common = ['--bags', str(tmp_path / 'bags'), '--experiment', str(tmp_path / 'experiment.yaml')]
+    common += ['--tuned-runs', 'bags']  # synthetic bags of the paper's runs alone: no tuned runs
     assert analyze([*common, '--out', str(tmp_path / 'both'), '--bags-engine', 'pybullet']) == 0
     assert analyze([*common, '--out', str(tmp_path / 'one'), '--engines', 'pybullet']) == 0
     both = json.loads((tmp_path / 'both' / 'table2.json').read_text())

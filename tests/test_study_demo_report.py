@@ -7,7 +7,11 @@ import pytest
 import yaml
 from fuzzypi_experiments.experiment import COMPENSATED, experiment_cases, tuned_cases
 from fuzzypi_experiments.report import compensation, fair_baseline
+from fuzzypi_experiments.report.common import BATCH_NOTE
+from fuzzypi_experiments.results_pages import Stamp, experiment_markdown
 from graph import ROOT
+
+STAMP = Stamp('abc1234', '2026-01-01T00:00:00Z', 'a CPU', 2)
 
 
 def _ours(pi: float, fuzzy: float) -> dict:
@@ -123,3 +127,26 @@ def test_the_compensated_runs_of_the_experiment_file_turn_the_compensation_on():
         assert doc['fuzzy_pi_node']['ros__parameters']['feedforward'] is True
     paper = [c.name for c in experiment_cases()[0]]
     assert not {c.name for c in cases} & set(paper)
+
+
+def test_sections_from_the_in_process_batch_say_so_in_one_sentence():
+    """table2.json's ``source: batch`` (analyze --tuned-runs batch, the demo's default) puts the
+    sentence under both tables; runs read from bags have none."""
+    ours = {'mass': _ours(0.04, 0.03)}
+    comp = {
+        'ours': {'mass': {'tuned_pi_ff_comp': dict.fromkeys('xyz', 0.005)}},
+        'files': {'tuned_pi_ff_comp': 'config/tuned/pi_ff_comp.yaml'},
+    }
+    for source, said in (('batch', 1), ('bags', 0)):
+        tuned, compensated = {**_tuned(0.02, 0.01), 'source': source}, {**comp, 'source': source}
+        fair = fair_baseline.markdown(fair_baseline.fair_baseline(ours, tuned, ['mass']), 6)
+        values = compensation.compensated(ours, tuned, compensated, ['mass'])
+        comp_text = compensation.markdown(values, 6, [0.47])
+        assert fair.count(BATCH_NOTE) == said and comp_text.count(BATCH_NOTE) == said, source
+        assert 'in-process batch' not in fair.replace(BATCH_NOTE, ''), source
+        table = {'metric': 'm', 'ours': ours, 'paper': {}, 'tuned': tuned}
+        page = experiment_markdown(table, STAMP)
+        assert page.count('have no bags') == said, source
+    # no tuned run at all: nothing to say where it came from
+    empty = {'metric': 'm', 'ours': ours, 'tuned': {'files': {}, 'ours': {}, 'source': 'batch'}}
+    assert 'have no bags' not in experiment_markdown(empty, STAMP)

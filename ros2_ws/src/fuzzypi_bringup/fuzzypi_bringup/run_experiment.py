@@ -7,12 +7,18 @@ scripts/run_node.sh (``ros2 run`` where the ros2 CLI exists), record the run to
 reach, then analyse the bags into ``results/`` (``analyze``). The controllers of the file's
 ``estimator`` section run once more on the estimated torso state (sim_node ``torso_state:
 estimator`` and estimator_node in the graph), to ``bags/<condition>_<controller>_estimated/``.
-The file's ``tuned`` controllers (parameter files a study wrote, ``config/tuned/``) run in every
-condition too, ``fuzzy_pi_node --params-file <file>`` after config/fuzzy_pi.yaml (and
-``ik_node`` the same file after config/ik.yaml: a family with ``ik_parameters`` has its section
-there), to ``bags/<condition>_<controller>/``.
+The file's ``tuned`` and ``compensated`` controllers (parameter files a study wrote,
+``config/tuned/``) run in every condition too: by default in process, by the analysis
+(``analyze --tuned-runs batch``: :func:`fuzzypi_experiments.batch.simulate_case` on the
+parameters the graph would give them, the same numbers as a lockstep graph run bit for bit,
+tests/test_experiment.py), with no bag and no graph run; with ``--tuned-as-graph`` as graph runs,
+``fuzzy_pi_node --params-file <file>`` after config/fuzzy_pi.yaml (and ``ik_node`` the same file
+after config/ik.yaml: a family with ``ik_parameters`` has its section there), to
+``bags/<condition>_<controller>/``, the analysis reading those bags. The paper's six runs and the
+estimated ones are always graph runs recorded to bags.
 
-    run_experiment [--only <run>]... [--no-estimator] [--no-tuned] [--no-analysis] [--jobs N]
+    run_experiment [--only <run>]... [--no-estimator] [--no-tuned] [--tuned-as-graph]
+        [--no-analysis] [--jobs N]
         [--experiment config/experiment.yaml] [--bags bags] [--results results] [--duration S]
         [--docs DIR [--readme README.md]] [--view [--view-port PORT]] [--realtime [--load N]]
         [--engine pybullet|mujoco]
@@ -86,6 +92,7 @@ from typing import TextIO
 
 from fuzzypi_bag.errors import BagError
 from fuzzypi_bag.record_core import missed_at_start
+from fuzzypi_experiments.experiment import COMPENSATED, TUNED, experiment_cases, tuned_cases
 from fuzzypi_experiments.realtime_figures import realtime_figures
 from fuzzypi_experiments.replay_check import parameters_recorded_late
 from fuzzypi_sim.config import ENGINES
@@ -397,6 +404,12 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         help="skip the runs of the experiment file's tuned controllers (config/tuned/)",
     )
     parser.add_argument(
+        '--tuned-as-graph',
+        action='store_true',
+        help='run the tuned and compensated controllers as graph runs recorded to bags (default: '
+        'in process by the analysis, the same numbers, no bags)',
+    )
+    parser.add_argument(
         '--no-analysis', dest='analysis', action='store_false', help='record only, no analyze'
     )
     parser.add_argument('--experiment', type=Path, default=root / 'config' / 'experiment.yaml')
@@ -467,6 +480,8 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         parser.error(f'--load must be >= 0, got {args.load}')
     if args.readme and not args.docs:
         parser.error('--readme needs --docs (the headline is made from the results pages)')
+    if args.tuned_as_graph and not args.tuned:
+        parser.error('--tuned-as-graph and --no-tuned: the tuned runs either run as graphs or not')
     if args.jobs is not None and args.jobs < 1:
         parser.error(f'--jobs must be >= 1, got {args.jobs}')
     if args.jobs is not None and args.jobs > 1 and (args.realtime or args.view):
@@ -478,6 +493,12 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         if getattr(args, key) is not None:
             setattr(args, key, getattr(args, key).resolve())
     return args
+
+
+def in_process_runs(file: Path) -> set[str]:
+    """The names of the experiment file's tuned and compensated runs (in process by default)."""
+    doc = experiment_cases(str(file))[1]
+    return {c.name for section in (TUNED, COMPENSATED) for c in tuned_cases(doc, section)}
 
 
 def cpu_count() -> int:
@@ -524,7 +545,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     interrupt.install()
     try:
         args = parse_args(argv)
-        experiment = load_experiment(args.experiment, args.duration, args.estimator, args.tuned)
+        as_graph = args.tuned and args.tuned_as_graph
+        experiment = load_experiment(args.experiment, args.duration, args.estimator, as_graph)
         if args.view_port is not None and not 0 < args.view_port < 65536:
             raise ExperimentError(f'--view-port must be 1..65535, got {args.view_port}')
         experiment = replace(
@@ -542,6 +564,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise ExperimentError(f'--stall-timeout must be > 0 s, got {stall_timeout}')
         names = [c.name for c in experiment.cases]
         unknown = [n for n in args.only if n not in names]
+        in_process = set() if as_graph or not unknown else in_process_runs(args.experiment)
+        if unknown and set(unknown) <= in_process:
+            raise ExperimentError(
+                f'--only {", ".join(unknown)}: a tuned run, made in process by the analysis '
+                'unless --tuned-as-graph asks for its graph run'
+            )
         if unknown:
             raise ExperimentError(
                 f'--only {", ".join(unknown)}: no such run; the runs are {", ".join(names)}'
@@ -575,9 +603,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not ok:
         return 1
     if args.analysis:
+        if not as_graph and args.tuned:
+            print(
+                f'{PROG}: the tuned and compensated runs: in process by the analysis (the '
+                'numbers of a graph run, no bags; --tuned-as-graph records them)',
+                flush=True,
+            )
         command = [str(run_node), 'fuzzypi_experiments', 'analyze', '--bags', str(args.bags)]
         command += ['--out', str(args.results), '--experiment', str(args.experiment)]
         command += [] if args.estimator else ['--no-estimator']
+        tuned_runs = 'bags' if as_graph else 'batch' if args.tuned else 'none'
+        command += ['--tuned-runs', tuned_runs]
+        command += ['--duration', str(experiment.duration)]  # the graph runs' own
         command += ['--docs', str(args.docs)] if args.docs else []
         command += ['--readme', str(args.readme)] if args.readme else []
         command += ['--bags-engine', args.engine] if args.engine else []  # what recorded them

@@ -1,7 +1,7 @@
 """``analyze``: Table 2 and Figs. 6-10 from the recorded bags, and nothing else.
 
     analyze --bags bags --out results [--experiment config/experiment.yaml]
-            [--docs DIR [--readme README.md]]
+            [--docs DIR [--readme README.md]] [--tuned-runs batch|bags|none] [--duration S]
             [--engines pybullet,mujoco] [--bags-engine pybullet]
 
 Wires the parts: the runs of the experiment file read from ``bags/<condition>_<controller>/``
@@ -13,6 +13,16 @@ with ``--readme`` besides, that README's generated headline block from them (and
 ``DIR/study_default.json``, a study's summary, where it is there). ``--engines`` (default:
 every engine): Table 2 and the fair baseline also on each engine the bags were not recorded on
 (``--bags-engine``, default config/sim.yaml's), by the batch runner (``engine_tables``).
+
+``--tuned-runs`` says where the experiment file's ``tuned`` and ``compensated`` sections come
+from: ``batch`` (the default, what ``make demo`` does) runs their cases here, in process, with
+:func:`fuzzypi_experiments.batch.simulate_case` on the parameters the graph gives them
+(``batch.case_parameters``: the node files, then the case's parameter file) and on the bags'
+engine: the numbers a lockstep graph run records, bit for bit (tests/test_experiment.py), with
+no bag; ``bags`` reads the bags of ``run_experiment --tuned-as-graph`` where they are there;
+``none`` leaves both sections empty (``run_experiment --no-tuned``). ``--duration``: the sim s of
+those in-process runs (default: the experiment file's; ``run_experiment --duration`` passes its
+own).
 """
 
 from __future__ import annotations
@@ -24,13 +34,15 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from fuzzypi_sim.config import ENGINES
+from fuzzypi_sim.settle_cache import SettleCache
 
-from fuzzypi_experiments.batch import default_engine
+from fuzzypi_experiments.batch import collector_paused, default_engine, simulate_case
 from fuzzypi_experiments.engine_tables import engine_table, parse_engines
 from fuzzypi_experiments.estimator_accuracy import load_comparison
 from fuzzypi_experiments.experiment import (
     COMPENSATED,
     TUNED,
+    Case,
     estimated_cases,
     experiment_cases,
     tuned_cases,
@@ -48,6 +60,44 @@ from fuzzypi_experiments.results_pages import (
 from fuzzypi_experiments.runs import AnalysisError, load_runs
 
 STUDY_SUMMARY = 'study_default.json'  # in the docs folder: the default study's summary.json
+# --tuned-runs: where table2.json's tuned and compensated sections come from (their `source`)
+BATCH, BAGS, NONE = 'batch', 'bags', 'none'
+TUNED_SOURCES = (BATCH, BAGS, NONE)
+
+
+def batch_deviations(
+    cases: Sequence[Case],
+    duration: float,
+    metric_start: float,
+    engine: str | None = None,
+    log: Callable[[str], None] | None = None,
+    progress: Callable[[str, float, float], None] | None = None,
+) -> dict[str, dict[str, dict[str, float]]]:
+    """Table 2's metric of each case run in process (``batch.simulate_case``, ``engine``: the
+    sim's, None: config/sim.yaml's) for ``duration`` s: condition -> controller -> axis -> m.
+    ``progress(name, t, duration)`` is told the sim time as a run goes, ``log`` each result."""
+    out: dict[str, dict[str, dict[str, float]]] = {}
+    with SettleCache() as cache:
+        for case in cases:
+
+            def show(t: float, name: str = case.name) -> None:
+                if progress is not None:
+                    progress(name, t, duration)
+
+            run = simulate_case(case, duration, show, settle_cache=cache, engine=engine)
+            if run.series.t[-1] + 1e-9 < duration:
+                raise AnalysisError(
+                    f'{case.name} (in-process batch): the run stopped at '
+                    f'{run.series.t[-1]:.3f} s of {duration} s (the robot fell)'
+                )
+            dev = mean_abs_deviation(run.series, metric_start)
+            out.setdefault(case.condition, {})[case.controller] = dev
+            if log is not None:
+                log(
+                    f'[{case.name}] done: {duration:g} s of sim time in process (batch, no bag) '
+                    f'in {run.wall:.1f} s: ' + '  '.join(f'{a}={v:.5f} m' for a, v in dev.items())
+                )
+    return out
 
 
 def analyse(
@@ -60,12 +110,18 @@ def analyse(
     other_engines: Sequence[str] = (),
     bags_engine: str | None = None,
     log: Callable[[str], None] | None = None,
+    tuned_runs: str = BATCH,
+    duration: float | None = None,
+    progress: Callable[[str, float, float], None] | None = None,
 ) -> dict:
     """Read the experiment's bags; write table2.json, the figures and report.md into ``out``.
 
     The runs on the estimated torso state (``<run>_estimated``) are read where their bags are
     there (none with ``estimator`` False) into table2.json's ``estimate``, those of the tuned
-    controllers (``tuned:``, ``compensated:``) likewise into its ``tuned`` and ``compensated``.
+    controllers (``tuned:``, ``compensated:``) into its ``tuned`` and ``compensated``, each with
+    its ``source``: ``tuned_runs`` ``batch`` runs them in process for ``duration`` s (None: the
+    experiment file's) on the bags' engine (``progress``, ``log``: told how they go), ``bags``
+    reads their bags where they are there, ``none`` runs none.
     ``docs``: also write the results pages there; ``readme`` (with ``docs``): rewrite its
     generated headline from them. ``other_engines``: the experiment's cases and the tuned ones
     whose bags are there run again on each, in process (``engine_tables``), into table2.json's
@@ -73,6 +129,10 @@ def analyse(
     ``log`` is told each of those runs."""
     if readme is not None and docs is None:
         raise ResultsPageError(f'{readme}: the headline is made from the results pages: give docs')
+    if tuned_runs not in TUNED_SOURCES:
+        raise AnalysisError(
+            f'tuned_runs: expected one of {list(TUNED_SOURCES)}, got {tuned_runs!r}'
+        )
     cases, experiment = experiment_cases(str(experiment_file))
     conditions = list(experiment['conditions'])
     controllers = list(experiment['controllers'])
@@ -87,17 +147,29 @@ def analyse(
         {name: load_comparison(bags / name).accuracy() for name in estimated},
         metric_start,
     )
-    # The study-tuned controllers (experiment.yaml tuned: and compensated:), where their bags
-    # are there.
+    # The study-tuned controllers (experiment.yaml tuned: and compensated:): in process, or
+    # from their bags where they are there, or none.
+    run_duration = float(experiment['duration']) if duration is None else float(duration)
     for section in (TUNED, COMPENSATED):
-        tuned = [c for c in tuned_cases(experiment, section) if (bags / c.name).is_dir()]
-        tuned_runs = load_runs(bags, [c.name for c in tuned])
-        table[section] = {'files': dict(experiment.get(section) or {}), 'ours': {}}
-        for c in tuned:
-            deviation = mean_abs_deviation(tuned_runs[c.name], metric_start)
-            table[section]['ours'].setdefault(c.condition, {})[c.controller] = deviation
+        files = dict(experiment.get(section) or {})
+        table[section] = {'files': files, 'ours': {}, 'source': tuned_runs}
+        if tuned_runs == BATCH:
+            table[section]['ours'] = batch_deviations(
+                tuned_cases(experiment, section),
+                run_duration,
+                metric_start,
+                bags_engine,
+                log,
+                progress,
+            )
+        elif tuned_runs == BAGS:
+            found = [c for c in tuned_cases(experiment, section) if (bags / c.name).is_dir()]
+            found_runs = load_runs(bags, [c.name for c in found])
+            for c in found:
+                deviation = mean_abs_deviation(found_runs[c.name], metric_start)
+                table[section]['ours'].setdefault(c.condition, {})[c.controller] = deviation
     if other_engines:
-        recorded = table[TUNED]['ours']  # the tuned runs whose bags are there
+        recorded = table[TUNED]['ours']  # the tuned runs of this analysis
         tuned = [
             c
             for c in tuned_cases(experiment, TUNED)
@@ -109,7 +181,7 @@ def analyse(
                 cases,
                 tuned,
                 table[TUNED]['files'],
-                float(experiment['duration']),
+                run_duration,
                 metric_start,
                 engine,
                 log,
@@ -126,6 +198,25 @@ def analyse(
             study = docs / STUDY_SUMMARY
             update_readme(readme, experiment_json, study if study.is_file() else None)
     return table
+
+
+_drawn = [0]  # width of the progress line on the terminal (0: none drawn)
+
+
+def _progress(name: str, t: float, duration: float) -> None:
+    """``[run] sim time t / d s (in-process batch)`` drawn in place, as run_experiment's is."""
+    line = f'[{name}] sim time {t:5.2f} / {duration:g} s (in-process batch)'
+    sys.stdout.write('\r' + line.ljust(_drawn[0]))
+    sys.stdout.flush()
+    _drawn[0] = len(line)
+
+
+def _say(text: str) -> None:
+    """``text`` on a line of its own, the progress line cleared first."""
+    if _drawn[0]:
+        sys.stdout.write('\r' + ' ' * _drawn[0] + '\r')
+        _drawn[0] = 0
+    print(text, flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -158,6 +249,20 @@ def main(argv: list[str] | None = None) -> int:
         choices=ENGINES,
         help="the engine the bags were recorded on (default: config/sim.yaml's)",
     )
+    parser.add_argument(
+        '--tuned-runs',
+        choices=TUNED_SOURCES,
+        default=BATCH,
+        help="the experiment file's tuned and compensated runs: batch (default) runs them here "
+        'in process, the numbers of a graph run, no bag; bags reads the bags of run_experiment '
+        '--tuned-as-graph; none: no such runs',
+    )
+    parser.add_argument(
+        '--duration',
+        type=float,
+        metavar='S',
+        help="sim s of the in-process runs (default: the experiment file's)",
+    )
     args = parser.parse_args(argv)
     if args.readme and not args.docs:
         parser.error('--readme needs --docs (the headline is made from the results pages)')
@@ -166,17 +271,21 @@ def main(argv: list[str] | None = None) -> int:
     except AnalysisError as exc:
         parser.error(str(exc))
     try:
-        table = analyse(
-            resolve_path(args.bags),
-            resolve_path(args.out),
-            resolve_path(args.experiment),
-            args.estimator,
-            docs=resolve_path(args.docs) if args.docs else None,
-            readme=resolve_path(args.readme) if args.readme else None,
-            other_engines=others,
-            bags_engine=bags_engine,
-            log=print,
-        )
+        with collector_paused():  # the batch runs' many small containers (batch.py)
+            table = analyse(
+                resolve_path(args.bags),
+                resolve_path(args.out),
+                resolve_path(args.experiment),
+                args.estimator,
+                docs=resolve_path(args.docs) if args.docs else None,
+                readme=resolve_path(args.readme) if args.readme else None,
+                other_engines=others,
+                bags_engine=bags_engine,
+                log=_say,
+                tuned_runs=args.tuned_runs,
+                duration=args.duration,
+                progress=_progress,
+            )
     except (AnalysisError, ResultsPageError, OSError) as exc:
         print(f'analyze: error: {exc}', file=sys.stderr)
         return 1

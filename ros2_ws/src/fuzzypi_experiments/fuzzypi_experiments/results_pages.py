@@ -25,6 +25,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from fuzzypi_experiments.report.common import BATCH_SOURCE
 from fuzzypi_experiments.runs import ABLATION, AXES, FUZZY_PI, PI
 
 BEGIN_MARKER = '<!-- BEGIN GENERATED: headline -->'
@@ -186,6 +187,20 @@ def engine_lines(table: Mapping[str, Any]) -> list[str]:
     ]
 
 
+def batch_lines(table: Mapping[str, Any]) -> list[str]:
+    """The sentence that says the fair baseline's runs came from the in-process batch, where
+    table2.json's ``tuned.source`` says so and they ran; [] otherwise."""
+    tuned = table.get('tuned') or {}
+    if tuned.get('source') != BATCH_SOURCE or not tuned.get('ours'):
+        return []
+    return [
+        '',
+        "The fair baseline's runs came from the in-process batch (`fuzzypi_experiments.batch`: "
+        "the same numbers as the lockstep graph's, bit for bit, tests/test_experiment.py) and "
+        'have no bags.',
+    ]
+
+
 def experiment_markdown(table: Mapping[str, Any], stamp: Stamp) -> str:
     """docs/experiment.md: the stamp, then Table 2 as one row per condition and controller."""
     header = ' | '.join(f'{a.upper()} ours | {a.upper()} paper' for a in AXES)
@@ -197,6 +212,7 @@ def experiment_markdown(table: Mapping[str, Any], stamp: Stamp) -> str:
         f"{table['metric']}, per axis. Ours from the bags `make demo` recorded; the paper's where "
         'it has the run ("-": it has not). The full report, with the figures and what goes '
         'beyond the paper: `results/report.md`.',
+        *batch_lines(table),
         '',
         f'| condition | controller | role | {header} |',
         '| --- | --- | --- |' + ' --- |' * (2 * len(AXES)),

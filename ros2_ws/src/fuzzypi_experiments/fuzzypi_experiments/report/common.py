@@ -8,6 +8,20 @@ from collections.abc import Iterable, Mapping
 Deviations = Mapping[str, Mapping[str, Mapping[str, float]]]
 
 
+# table2.json's tuned/compensated `source` of runs made in process (analyze --tuned-runs batch)
+BATCH_SOURCE = 'batch'
+BATCH_NOTE = (
+    'These runs came from the in-process batch (`fuzzypi_experiments.batch`: the same numbers '
+    "as the lockstep graph's, bit for bit, tests/test_experiment.py) and have no bags."
+)
+
+
+def source_note(section: Mapping) -> list[str]:
+    """The sentence that says a tuned or compensated section came from the in-process batch
+    (its table2.json ``source``), as a paragraph of its own; [] for runs read from bags."""
+    return ['', BATCH_NOTE] if section.get('source') == BATCH_SOURCE else []
+
+
 def paper_value(paper: Deviations, condition: str, controller: str, axis: str) -> float | None:
     """The paper's Table 2 cell, None where the paper has no such run."""
     return paper.get(condition, {}).get(controller, {}).get(axis)

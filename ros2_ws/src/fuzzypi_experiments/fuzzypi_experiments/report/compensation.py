@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from fuzzypi_experiments.report.common import Deviations, lines
+from fuzzypi_experiments.report.common import Deviations, lines, source_note
 from fuzzypi_experiments.runs import AXES, FUZZY_PI, PI
 
 
@@ -28,6 +28,7 @@ class Compensated:
     baseline_names: tuple[str, ...]  # the fair baseline's tuned controllers beside them
     files: tuple[str, ...]  # the compensated controllers' parameter files
     rows: tuple[Row, ...]
+    source: str = ''  # table2.json's compensated.source: batch (in process, no bags) or bags
 
 
 def compensated(
@@ -56,7 +57,7 @@ def compensated(
         for a in AXES
     )
     files = tuple(str(f) for f in (comp.get('files') or {}).values())
-    return Compensated(names, base_names, files, rows)
+    return Compensated(names, base_names, files, rows, str(comp.get('source') or ''))
 
 
 def markdown(values: Compensated, metric_start: float, lean_degrees: Sequence[float]) -> str:
@@ -95,6 +96,7 @@ def markdown(values: Compensated, metric_start: float, lean_degrees: Sequence[fl
         f'| condition, axis | PI (paper) | Fuzzy-PI (paper) | {columns} |',
         '| --- | --- | --- |' + ' --- |' * (len(values.baseline_names) + len(values.names)),
         rows,
+        source_note({'source': values.source}),
         '',
         '- These runs differ from the tuned PI and Fuzzy-PI by the feed-forward as well as by the '
         f'compensation, and on this reach the torso hardly moves (it leans by {lean} deg at most '

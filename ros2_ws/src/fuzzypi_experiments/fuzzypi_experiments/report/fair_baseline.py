@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from fuzzypi_experiments.report.common import Deviations, lines, named
+from fuzzypi_experiments.report.common import Deviations, lines, named, source_note
 from fuzzypi_experiments.runs import AXES, FUZZY_PI, PI
 
 TUNED_PI, TUNED_FUZZY_PI = 'tuned_pi', 'tuned_fuzzy_pi'  # experiment.yaml's tuned: names
@@ -40,6 +40,7 @@ class FairBaseline:
     files: tuple[str, ...]  # their parameter files
     rows: tuple[Row, ...]
     counts: Counts | None  # None: not both tuned controllers ran
+    source: str = ''  # table2.json's tuned.source: batch (in process, no bags) or bags
 
 
 def conclusion(
@@ -90,7 +91,7 @@ def fair_baseline(ours: Deviations, tuned: Mapping, conditions: Sequence[str]) -
     files = tuple(str(f) for f in (tuned.get('files') or {}).values())
     both = [(c, a) for c, a in cells if {TUNED_PI, TUNED_FUZZY_PI} <= set(found[c])]
     if not both:
-        return FairBaseline(names, files, rows, None)
+        return FairBaseline(names, files, rows, None, str(tuned.get('source') or ''))
     wins = [(c, a) for c, a in both if found[c][TUNED_FUZZY_PI][a] < found[c][TUNED_PI][a]]
     losses = [(c, a) for c, a in both if (c, a) not in wins]
     beats = sum(1 for c, a in both if found[c][TUNED_PI][a] < ours[c][FUZZY_PI][a])
@@ -101,7 +102,7 @@ def fair_baseline(ours: Deviations, tuned: Mapping, conditions: Sequence[str]) -
         tuned_pi_beats_paper_fuzzy=beats,
         conclusion=conclusion(wins, losses, beats),
     )
-    return FairBaseline(names, files, rows, counts)
+    return FairBaseline(names, files, rows, counts, str(tuned.get('source') or ''))
 
 
 def markdown(baseline: FairBaseline, metric_start: float) -> str:
@@ -145,6 +146,7 @@ def markdown(baseline: FairBaseline, metric_start: float) -> str:
         '| condition, axis | PI (paper) | Fuzzy-PI (paper) | ' + ' | '.join(baseline.names) + ' |',
         '| --- | --- | --- |' + ' --- |' * len(baseline.names),
         rows,
+        source_note({'source': baseline.source}),
         '',
         summary,
     )
