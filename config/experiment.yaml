@@ -39,9 +39,11 @@ estimator:
 # Beyond the paper, the fair baseline: the PI and the Fuzzy-PI tuned with the same budget by the
 # default study (make study, config/studies/default.yaml, docs/studies.md), read from their
 # committed parameter files (so the demo does not rerun the study) and run in both conditions as
-# the paper's controllers are (fuzzy_pi_node --params-file <file> after fuzzy_pi.yaml), to
-# bags/<condition>_<name>/. The report sets them beside the paper's PI and Fuzzy-PI. {} (or
-# run_experiment.sh --no-tuned) runs none.
+# the paper's controllers are (fuzzy_pi_node --params-file <file> after fuzzy_pi.yaml): by
+# default in process by the analysis (fuzzypi_experiments.batch, the numbers of a graph run, no
+# bag), with run_experiment.sh --tuned-as-graph as graph runs to bags/<condition>_<name>/. The
+# report sets them beside the paper's PI and Fuzzy-PI. {} (or run_experiment.sh --no-tuned) runs
+# none.
 tuned:
   tuned_pi: config/tuned/pi.yaml
   tuned_fuzzy_pi: config/tuned/fuzzy_pi.yaml
@@ -49,10 +51,10 @@ tuned:
 # Beyond the paper: the IK cancels the torso's motion at the hand (ik_node torso_compensation,
 # config/ik.yaml). The PI and the Fuzzy-PI with velocity feed-forward and the compensation, tuned
 # by the default study with the same budget as the others, from their committed files (each with
-# an ik_node section: run_experiment gives the file to ik_node too), both conditions, to
-# bags/<condition>_<name>/; the report's section "Beyond the paper: the torso's motion cancelled
-# at the hand" sets them beside the paper's and the tuned controllers. {} (or run_experiment.sh
-# --no-tuned) runs none.
+# an ik_node section: the file goes to ik_node too), both conditions, made as the tuned: runs
+# are (in process; --tuned-as-graph: to bags/<condition>_<name>/); the report's section
+# "Beyond the paper: the torso's motion cancelled at the hand" sets them beside the paper's and
+# the tuned controllers. {} (or run_experiment.sh --no-tuned) runs none.
 compensated:
   tuned_pi_ff_comp: config/tuned/pi_ff_comp.yaml
   tuned_fuzzy_pi_ff_comp: config/tuned/fuzzy_pi_ff_comp.yaml
