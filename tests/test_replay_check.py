@@ -217,7 +217,7 @@ def test_a_run_with_the_torso_compensation_replays_identically(tmp_path):
     (tmp_path / 'experiment.yaml').write_text(yaml.safe_dump(experiment))
     run_experiment(
         *('--no-analysis', '--no-estimator', '--bags', str(tmp_path / 'bags')),
-        *('--experiment', str(tmp_path / 'experiment.yaml')),
+        *('--experiment', str(tmp_path / 'experiment.yaml'), '--tuned-as-graph'),
         timeout=300,
     )
     bag = tmp_path / 'bags' / 'mass_comp'

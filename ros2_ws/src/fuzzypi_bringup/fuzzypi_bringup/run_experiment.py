@@ -545,7 +545,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     interrupt.install()
     try:
         args = parse_args(argv)
-        as_graph = args.tuned and args.tuned_as_graph
+        # --realtime has no analysis to make them in: its tuned runs are graph runs, as ever
+        as_graph = args.tuned and (args.tuned_as_graph or args.realtime)
         experiment = load_experiment(args.experiment, args.duration, args.estimator, as_graph)
         if args.view_port is not None and not 0 < args.view_port < 65536:
             raise ExperimentError(f'--view-port must be 1..65535, got {args.view_port}')

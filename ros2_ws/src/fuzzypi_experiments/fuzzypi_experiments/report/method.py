@@ -39,7 +39,9 @@ def markdown(
         'each run recorded to `bags/<condition>_<controller>/`.',
         condition_lines,
         controller_lines,
-        '- This report is computed from those bags alone (`fuzzypi_experiments.analysis`): the '
+        "- The paper's runs in this report are computed from those bags alone "
+        "(`fuzzypi_experiments.analysis`; the tuned controllers' sections say where their runs "
+        'came from): the '
         f'deviation is the mean over every {step_ms:g} ms control step with trajectory time >= '
         f'{metric_start:g} s of |desired - measured| per axis, from `/fuzzy_pi/state` '
         f'({window_steps} steps over the {n_runs} runs).',
