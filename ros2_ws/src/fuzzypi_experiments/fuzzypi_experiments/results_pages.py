@@ -177,7 +177,7 @@ def engine_lines(table: Mapping[str, Any]) -> list[str]:
         '',
         f'## Table 2 on {", ".join(engines)}',
         '',
-        f'The same runs on every engine: {engines[0]} from the bags, '
+        f'The same runs on every engine: {engines[0]} as in the table above, '
         + ', '.join(engines[1:])
         + " by the batch runner (its numbers equal the lockstep graph's bit for bit).",
         '',

@@ -132,7 +132,7 @@ def markdown(
         '',
         f"The same runs on {names}, unchanged: the experiment's controllers and the fair "
         "baseline's tuned ones from the same experiment file and the same committed parameter "
-        f"files, not tuned again for {names}. {label(bags.engine)}'s from the bags above; "
+        f"files, not tuned again for {names}. {label(bags.engine)}'s as in the tables above; "
         f"{names}'s run in process by the batch runner (`batch_run --engine`), whose numbers "
         "equal those of a lockstep graph run on the same engine bit for bit (the project's "
         'guarantee, tested on both engines). Mean abs(desired - measured) from '
