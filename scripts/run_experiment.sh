@@ -6,8 +6,11 @@
 #
 #   scripts/run_experiment.sh [--only <condition>_<controller>]... [--no-analysis] [--engine mujoco]
 #       [--experiment config/experiment.yaml] [--bags bags] [--results results] [--duration S]
-#       [--jobs N]
+#       [--jobs N] [--no-tuned | --tuned-as-graph]
 #
+# The tuned and compensated cases (config/experiment.yaml `tuned`, `compensated`) run in process
+# in the analysis (the batch: the graph's numbers, no bags) unless --tuned-as-graph makes them
+# graph runs with bags; --no-tuned runs none.
 # --jobs N runs N graphs at once (default: config/experiment.yaml's `jobs`, at most one per CPU),
 # each in a DDS domain of its own; lockstep, so the numbers do not depend on it.
 # Ctrl-C, or any node dying, stops the whole graph (every graph at work; SIGINT, then SIGTERM,
