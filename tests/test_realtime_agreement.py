@@ -66,7 +66,13 @@ def last_diagnostics(bag) -> dict[str, str]:
 @pytest.mark.graph
 def test_diagnostics_the_sims_log_and_the_runners_summary_agree_on_a_slowed_controller(tmp_path):
     bag = tmp_path / 'bag'
-    topics = ['/joint_states', '/arm_controller/commands', '/sim_node/ticks', '/diagnostics']
+    # The momentum is recorded too, so that the sim's realtime start (realtime_start_timeout)
+    # can wait for the whole graph: the controller and the recorder on /joint_states, the
+    # recorder on the momentum. Ticking at once instead, the sim lost its first states to the
+    # recorder's discovery of it (tens to a hundred and more), and the late answers to those
+    # states counted as missing in the bag's figures.
+    topics = ['/joint_states', '/arm_controller/commands', '/sim_node/ticks', '/diagnostics',
+              '/torso/angular_momentum']  # fmt: skip
     # Every 10th state answered after 2.8 ms (as the next tick starts, while the sim steps),
     # every 25th not at all.
     controller = subprocess.Popen(
@@ -77,12 +83,15 @@ def test_diagnostics_the_sims_log_and_the_runners_summary_agree_on_a_slowed_cont
         with recorder(bag, topics) as rec:
             wait_until(lambda: 'recording' in rec.output().lower(), 60.0, 'the recorder')
             time.sleep(2.0)  # the controller and the recorder discover each other
-            with realtime_sim(2.0, '-p', 'sim_node:command_timeout:=0.0') as sim:
+            graph = ('-p', 'sim_node:realtime_start_timeout:=30.0',
+                     '-p', 'sim_node:lockstep_min_subscribers:=2')  # fmt: skip
+            with realtime_sim(2.0, '-p', 'sim_node:command_timeout:=0.0', *graph) as sim:
                 wait_until(lambda: sim.returncode is not None, 120.0, 'the sim to finish')
                 log = sim.output()
                 assert sim.returncode == 0, log[-3000:]
     finally:
         stop(controller)
+    assert 'realtime: graph complete' in log, log[-3000:]
     f = realtime_figures(bag)
     diag = last_diagnostics(bag)
     line = list(PROGRESS.finditer(log))[-1]
