@@ -186,7 +186,9 @@ def test_run_experiment_realtime_says_how_it_kept_up_by_the_sims_own_count(tmp_p
     topics = {'/joint_states', '/arm_controller/commands', '/sim_node/ticks'}
     assert topics <= set(counts) <= {*topics, '/clock'}
     assert counts['/joint_states'] == 251  # steps 0 .. 250 of 1 s at 250 Hz
-    assert counts['/arm_controller/commands'] > 200
+    # How many states the controllers answer in 1 s of wall time depends on the machine's load
+    # (149 of 251 seen on a loaded 2-core machine); that the figures agree is what is tested.
+    assert counts['/arm_controller/commands'] > 0
     f = realtime_figures(bag)
     assert f.ticks == 250 and f.commands_not_recorded == 0
     said = re.search(r'\[mass_fuzzy_pi\] realtime: ([^\n]*)', result.stdout)
