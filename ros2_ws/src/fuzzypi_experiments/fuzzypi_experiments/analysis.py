@@ -30,14 +30,14 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from fuzzypi_sim.config import ENGINES
 from fuzzypi_sim.settle_cache import SettleCache
 
-from fuzzypi_experiments.batch import collector_paused, default_engine, simulate_case
-from fuzzypi_experiments.engine_tables import engine_table, parse_engines
+from fuzzypi_experiments.batch import collector_paused, default_engine
+from fuzzypi_experiments.engine_tables import deviations, engine_table, parse_engines
 from fuzzypi_experiments.estimator_accuracy import load_comparison
 from fuzzypi_experiments.experiment import (
     COMPENSATED,
@@ -76,28 +76,17 @@ def batch_deviations(
     """Table 2's metric of each case run in process (``batch.simulate_case``, ``engine``: the
     sim's, None: config/sim.yaml's) for ``duration`` s: condition -> controller -> axis -> m.
     ``progress(name, t, duration)`` is told the sim time as a run goes, ``log`` each result."""
-    out: dict[str, dict[str, dict[str, float]]] = {}
+
+    def done(case: Case, wall: float, dev: Mapping[str, float]) -> str:
+        return (
+            f'[{case.name}] done: {duration:g} s of sim time in process (batch, no bag) '
+            f'in {wall:.1f} s: ' + '  '.join(f'{a}={v:.5f} m' for a, v in dev.items())
+        )
+
     with SettleCache() as cache:
-        for case in cases:
-
-            def show(t: float, name: str = case.name) -> None:
-                if progress is not None:
-                    progress(name, t, duration)
-
-            run = simulate_case(case, duration, show, settle_cache=cache, engine=engine)
-            if run.series.t[-1] + 1e-9 < duration:
-                raise AnalysisError(
-                    f'{case.name} (in-process batch): the run stopped at '
-                    f'{run.series.t[-1]:.3f} s of {duration} s (the robot fell)'
-                )
-            dev = mean_abs_deviation(run.series, metric_start)
-            out.setdefault(case.condition, {})[case.controller] = dev
-            if log is not None:
-                log(
-                    f'[{case.name}] done: {duration:g} s of sim time in process (batch, no bag) '
-                    f'in {run.wall:.1f} s: ' + '  '.join(f'{a}={v:.5f} m' for a, v in dev.items())
-                )
-    return out
+        return deviations(
+            cases, duration, metric_start, engine, cache, log, progress, done
+        )  # fmt: skip
 
 
 def analyse(

@@ -54,25 +54,37 @@ def deviations(
     cases: Sequence[Case],
     duration: float,
     metric_start: float,
-    engine: str,
+    engine: str | None,
     settle_cache: SettleCache | None = None,
     log: Callable[[str], None] | None = None,
+    progress: Callable[[str, float, float], None] | None = None,
+    done: Callable[[Case, float, Mapping[str, float]], str] | None = None,
 ) -> dict[str, dict[str, dict[str, float]]]:
-    """Table 2's metric of each case run in process on ``engine``: condition -> controller ->
-    axis -> mean abs(desired - measured) from ``metric_start`` [m]."""
+    """Table 2's metric of each case run in process on ``engine`` (None: config/sim.yaml's):
+    condition -> controller -> axis -> mean abs(desired - measured) from ``metric_start`` [m].
+    ``progress(name, t, duration)`` is told the sim time as a run goes; ``log`` gets a line per
+    case, ``done(case, wall_s, deviation)``'s if given."""
+    name = default_engine() if engine is None else engine
     out: dict[str, dict[str, dict[str, float]]] = {}
     for case in cases:
-        run = simulate_case(case, duration, settle_cache=settle_cache, engine=engine)
+
+        def show(t: float, run_name: str = case.name) -> None:
+            if progress is not None:
+                progress(run_name, t, duration)
+
+        run = simulate_case(case, duration, show, settle_cache=settle_cache, engine=engine)
         if run.series.t[-1] + 1e-9 < duration:
             raise AnalysisError(
-                f'{case.name} on {engine}: the run stopped at {run.series.t[-1]:.3f} s of '
+                f'{case.name} on {name}: the run stopped at {run.series.t[-1]:.3f} s of '
                 f'{duration} s (the robot fell)'
             )
         dev = mean_abs_deviation(run.series, metric_start)
         out.setdefault(case.condition, {})[case.controller] = dev
         if log is not None:
             log(
-                f'{case.condition:>8} {case.controller:>8} on {engine} ({SOURCE}, '
+                done(case, run.wall, dev)
+                if done is not None
+                else f'{case.condition:>8} {case.controller:>8} on {name} ({SOURCE}, '
                 f'{run.wall:.1f} s): ' + '  '.join(f'{a}={v:.5f} m' for a, v in dev.items())
             )
     return out
