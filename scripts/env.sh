@@ -40,6 +40,15 @@ fi
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# Fast DDS writes each sample in the publishing thread (rmw_fastrtps's default, ASYNCHRONOUS,
+# hands it to a thread of its own: on a 2-CPU machine a wake-up more per message). Measured on
+# one lockstep graph run of the reach, runs in turn on two 2-CPU machines: 16-23 s wall
+# synchronous, 20-28 s asynchronous, ticks 154-300 Hz against 121-180 Hz; the bench's realtime
+# configuration left 0.82 ms of a 2 ms step to all but the plant synchronous, 1.56 ms
+# asynchronous.
+export RMW_FASTRTPS_PUBLICATION_MODE="${RMW_FASTRTPS_PUBLICATION_MODE:-SYNCHRONOUS}"
+# What ROS has no QoS for (the reliable writers' heartbeat period): config/fastdds.xml says why.
+export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$FUZZYPI_ROOT/config/fastdds.xml}"
 # Logs go to the terminal; a file per process under ~/.ros is noise for a shell workflow.
 export RCUTILS_COLORIZED_OUTPUT="${RCUTILS_COLORIZED_OUTPUT:-0}"
 export PYTHONUNBUFFERED=1
