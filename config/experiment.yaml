@@ -25,10 +25,11 @@ controllers:
 # Beyond the paper: the runs of these controllers again, both conditions, on the estimated torso
 # state, as on a real robot: sim_node publishes only what a real humanoid driver does
 # (torso_state: estimator; /joint_states, /imu/torso, /clock) and estimator_node
-# (config/estimator.yaml) makes /torso/pose and /torso/angular_momentum from them. Recorded to
-# bags/<condition>_<controller>_estimated/ with the sim's ground truth beside the estimate; the
-# report gives Table 2 on the estimate beside Table 2 on the truth. [] (or run_experiment.sh
-# --no-estimator) runs none.
+# (config/estimator.yaml) makes /torso/pose and /torso/angular_momentum from them. Run in
+# process by the analysis (estimator_node's core in the loop: a graph run's numbers, no bag) or,
+# with run_experiment.sh --estimated-as-graph, recorded to bags/<condition>_<controller>_estimated/
+# with the sim's ground truth beside the estimate; the report gives Table 2 on the estimate beside
+# Table 2 on the truth. [] (or run_experiment.sh --no-estimator) runs none.
 estimator:
   controllers: [pi, fuzzy_pi]
   record_topics:                          # recorded in these runs besides record_topics

@@ -150,7 +150,7 @@ def analysed(tmp_path_factory):
         [
             '--bags', str(base / 'bags'), '--out', str(base / 'results'),
             '--experiment', str(base / 'experiment.yaml'), '--engines', 'pybullet',
-            '--tuned-runs', 'bags',  # synthetic bags of the paper's runs alone: no tuned runs
+            '--tuned-runs', 'bags', '--estimated-runs', 'bags',  # synthetic: the paper's alone
         ]
     )  # fmt: skip
     assert code == 0

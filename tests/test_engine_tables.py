@@ -198,7 +198,7 @@ def test_analyze_adds_the_other_engine_and_leaves_the_rest_of_the_report_as_it_w
     for run, (condition, controller) in enumerate((c, k) for c in CONDITIONS for k in CONTROLLERS):
         write_run(tmp_path / 'bags' / f'{condition}_{controller}', ts, run, controller)
     common = ['--bags', str(tmp_path / 'bags'), '--experiment', str(tmp_path / 'experiment.yaml')]
-    common += ['--tuned-runs', 'bags']  # synthetic bags of the paper's runs alone: no tuned runs
+    common += ['--tuned-runs', 'bags', '--estimated-runs', 'bags']  # synthetic: the paper's alone
     assert analyze([*common, '--out', str(tmp_path / 'both'), '--bags-engine', 'pybullet']) == 0
     assert analyze([*common, '--out', str(tmp_path / 'one'), '--engines', 'pybullet']) == 0
     both = json.loads((tmp_path / 'both' / 'table2.json').read_text())
@@ -218,3 +218,31 @@ def test_analyze_adds_the_other_engine_and_leaves_the_rest_of_the_report_as_it_w
     end = report.index('\n## ', start + 1)
     assert report[:start] + report[end + 1 :] == (tmp_path / 'one' / 'report.md').read_text()
     assert '| no_mass | pi | ' in report[start:end]
+
+
+@pytest.mark.graph  # worker processes
+@pytest.mark.slow
+def test_a_case_pool_runs_the_cases_of_this_process_in_order_to_the_bit():
+    """batch.simulate_cases in two worker processes (a CasePool, used twice: the workers keep
+    their settled stances) gives the runs of this process, in the order of the cases, and the
+    workers leave no settle folder behind."""
+    import tempfile
+    from pathlib import Path
+
+    from fuzzypi_experiments.batch import CasePool, simulate_cases
+
+    cases = [c for c in experiment_cases()[0] if c.name in ('mass_pi', 'no_mass_fuzzy_pi')]
+    cases += cases[::-1]  # more runs than workers, each stance twice
+    folders = set(Path(tempfile.gettempdir()).glob('fuzzypi_settled_*'))
+    here = list(simulate_cases(cases, 0.4, engine='mujoco'))
+    with CasePool(2) as pool:
+        for _ in range(2):
+            there = list(simulate_cases(cases, 0.4, engine='mujoco', pool=pool))
+            assert [r.series.name for r in there] == [c.name for c in cases]
+            for a, b in zip(here, there, strict=True):
+                for field in ('t', 'desired', 'measured', 'command', 'kp', 'ki', 'momentum'):
+                    assert np.array_equal(getattr(a.series, field), getattr(b.series, field))
+                assert np.array_equal(a.plant.positions, b.plant.positions)
+        pybullet = list(simulate_cases(cases[:2], 0.2, pool=pool))  # a file-saving engine
+    assert [r.series.name for r in pybullet] == [c.name for c in cases[:2]]
+    assert set(Path(tempfile.gettempdir()).glob('fuzzypi_settled_*')) == folders

@@ -258,7 +258,7 @@ def test_the_paper_graph_runs_and_records_on_the_estimate(tmp_path):
     issue's 2 mm, and replay_check recomputes the controller side identically from the bag."""
     steps = 300  # 1.2 s
     run_experiment(
-        *('--only', 'mass_fuzzy_pi_estimated', '--duration', '1.2'),
+        *('--only', 'mass_fuzzy_pi_estimated', '--estimated-as-graph', '--duration', '1.2'),
         *('--bags', str(tmp_path), '--no-analysis'),
         timeout=300,
     )

@@ -184,46 +184,57 @@ def test_the_recorded_gains_say_which_controller_ran(short_experiment):
         assert np.abs(fuzzy['s_dot']).max() > 1e-6, condition
 
 
-def test_the_tuned_runs_come_from_the_batch_with_the_numbers_of_their_graph_runs(tmp_path):
-    """By default run_experiment starts no graph run for the tuned and compensated cases: the
-    analysis runs them in process (source ``batch``, no bags). With --tuned-as-graph the same
+def test_the_tuned_and_estimated_runs_come_from_the_batch_with_the_numbers_of_graph_runs(
+    tmp_path,
+):
+    """By default run_experiment starts no graph run for the tuned, compensated and estimated
+    cases: the analysis runs them in process (source ``batch``, no bags; the estimated ones with
+    estimator_node's core in the loop). With --tuned-as-graph and --estimated-as-graph the same
     cases run as graphs recorded to bags, and the report made from those bags has the same
     numbers: the two reports differ by the one sentence that says where the runs came from."""
-    from fuzzypi_experiments.experiment import COMPENSATED, TUNED, tuned_cases
+    from fuzzypi_experiments.experiment import COMPENSATED, TUNED, estimated_cases, tuned_cases
     from fuzzypi_experiments.report.common import BATCH_NOTE
 
     experiment = yaml.safe_load((ROOT / 'config/experiment.yaml').read_text())
     experiment.update(duration=DURATION, metric_start=METRIC_START, conditions={'mass': 5.0})
+    experiment['estimator']['controllers'] = ['fuzzy_pi']
     file = tmp_path / 'experiment.yaml'
     file.write_text(yaml.safe_dump(experiment))
+    paper_cases = experiment_cases(str(file))[0]
     tuned = [c.name for s in (TUNED, COMPENSATED) for c in tuned_cases(experiment, s)]
-    assert len(tuned) == 4, tuned
+    estimated = [c.name for c in estimated_cases(paper_cases, experiment)]
+    assert len(tuned) == 4 and estimated == ['mass_fuzzy_pi_estimated'], (tuned, estimated)
     bags, batch, graph = tmp_path / 'bags', tmp_path / 'batch', tmp_path / 'graph'
-    common = ('--experiment', str(file), '--no-estimator', '--bags', str(bags))
+    common = ('--experiment', str(file), '--bags', str(bags))
 
     default = run_experiment(*common, '--results', str(batch))
-    paper = {c.name for c in experiment_cases(str(file))[0]}
-    assert {p.name for p in bags.iterdir()} == paper  # no bag of a tuned run
-    for name in tuned:
+    paper = {c.name for c in paper_cases}
+    assert {p.name for p in bags.iterdir()} == paper  # no bag of a tuned or estimated run
+    for name in tuned + estimated:
         assert f'[{name}] starting' not in default.stdout, name  # no graph run started
         assert f'[{name}] done: {DURATION:g} s of sim time in process' in default.stdout, name
-    only = [a for name in tuned for a in ('--only', name)]
-    run_experiment(*common, '--tuned-as-graph', *only, '--results', str(graph))
-    assert {p.name for p in bags.iterdir()} == paper | set(tuned)
+    only = [a for name in tuned + estimated for a in ('--only', name)]
+    as_graph = ('--tuned-as-graph', '--estimated-as-graph')
+    run_experiment(*common, *as_graph, *only, '--results', str(graph))
+    assert {p.name for p in bags.iterdir()} == paper | set(tuned) | set(estimated)
 
     from_batch = json.loads((batch / 'table2.json').read_text())
     from_bags = json.loads((graph / 'table2.json').read_text())
-    for section in (TUNED, COMPENSATED):
+    for section in (TUNED, COMPENSATED, 'estimate'):
         assert from_batch[section]['source'] == 'batch' and from_bags[section]['source'] == 'bags'
-        assert len([k for by in from_bags[section]['ours'].values() for k in by]) == 2, section
         assert from_batch[section]['ours'] == from_bags[section]['ours'], section  # bit for bit
+    for section in (TUNED, COMPENSATED):
+        assert len([k for by in from_bags[section]['ours'].values() for k in by]) == 2, section
+    estimate = from_bags['estimate']
+    assert list(estimate['accuracy']) == estimated and estimate['ours']['mass']['fuzzy_pi']
+    assert from_batch['estimate'] == {**estimate, 'source': 'batch'}  # the accuracy too
     assert from_batch['other_engines'] == from_bags['other_engines']
     report = (batch / 'report.md').read_text()
-    assert report.count(BATCH_NOTE) == 2  # the fair baseline's and the compensated runs'
+    assert report.count(BATCH_NOTE) == 3  # the fair baseline's, the compensated, the estimated
     assert report.replace('\n\n' + BATCH_NOTE, '') == (graph / 'report.md').read_text()
 
 
-def test_a_tuned_run_asked_for_by_name_needs_tuned_as_graph(tmp_path):
+def test_an_in_process_run_asked_for_by_name_needs_its_as_graph_option(tmp_path):
     result = subprocess.run(
         [str(ROOT / 'scripts/run_experiment.sh'), '--only', 'mass_tuned_pi', '--no-analysis'],
         capture_output=True,
@@ -233,3 +244,12 @@ def test_a_tuned_run_asked_for_by_name_needs_tuned_as_graph(tmp_path):
     )
     assert result.returncode == 2, result.stdout + result.stderr
     assert 'made in process by the analysis unless --tuned-as-graph' in result.stderr
+    result = subprocess.run(
+        [str(ROOT / 'scripts/run_experiment.sh'), '--only', 'mass_pi_estimated', '--no-analysis'],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert 'made in process by the analysis unless --estimated-as-graph' in result.stderr

@@ -332,7 +332,7 @@ def test_analyze_writes_the_pages_and_the_headline(tmp_path):
             str(RUN_NODE), 'fuzzypi_experiments', 'analyze', '--bags', str(tmp_path / 'bags'),
             '--out', str(tmp_path / 'results'), '--experiment', str(tmp_path / 'experiment.yaml'),
             '--docs', str(docs), '--readme', str(readme), '--engines', 'pybullet',
-            '--tuned-runs', 'bags',  # synthetic bags of the paper's runs alone: no tuned runs
+            '--tuned-runs', 'bags', '--estimated-runs', 'bags',  # synthetic: the paper's alone
         ],
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip

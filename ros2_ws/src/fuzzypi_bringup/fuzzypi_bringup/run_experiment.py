@@ -6,18 +6,22 @@ scripts/run_node.sh (``ros2 run`` where the ros2 CLI exists), record the run to
 ``bags/<condition>_<controller>/``, stop everything cleanly when the sim reaches the end of the
 reach, then analyse the bags into ``results/`` (``analyze``). The controllers of the file's
 ``estimator`` section run once more on the estimated torso state (sim_node ``torso_state:
-estimator`` and estimator_node in the graph), to ``bags/<condition>_<controller>_estimated/``.
-The file's ``tuned`` and ``compensated`` controllers (parameter files a study wrote,
-``config/tuned/``) run in every condition too: by default in process, by the analysis
-(``analyze --tuned-runs batch``: :func:`fuzzypi_experiments.batch.simulate_case` on the
-parameters the graph would give them, the same numbers as a lockstep graph run bit for bit,
+estimator`` and estimator_node in the graph): by default in process, by the analysis (``analyze
+--estimated-runs batch``: ``batch.simulate_case`` with estimator_node's core between the sim and
+the controllers, the numbers of a graph run bit for bit, tests/test_experiment.py), no bag; with
+``--estimated-as-graph`` as graph runs to ``bags/<condition>_<controller>_estimated/``, the
+analysis reading those bags. The file's ``tuned`` and ``compensated`` controllers (parameter
+files a study wrote, ``config/tuned/``) run in every condition too: by default in process, by
+the analysis (``analyze --tuned-runs batch``: :func:`fuzzypi_experiments.batch.simulate_case` on
+the parameters the graph would give them, the same numbers as a lockstep graph run bit for bit,
 tests/test_experiment.py), with no bag and no graph run; with ``--tuned-as-graph`` as graph runs,
 ``fuzzy_pi_node --params-file <file>`` after config/fuzzy_pi.yaml (and ``ik_node`` the same file
 after config/ik.yaml: a family with ``ik_parameters`` has its section there), to
-``bags/<condition>_<controller>/``, the analysis reading those bags. The paper's six runs and the
-estimated ones are always graph runs recorded to bags.
+``bags/<condition>_<controller>/``, the analysis reading those bags. The paper's six runs are
+always graph runs recorded to bags.
 
-    run_experiment [--only <run>]... [--no-estimator] [--no-tuned] [--tuned-as-graph]
+    run_experiment [--only <run>]... [--no-estimator] [--estimated-as-graph]
+        [--no-tuned] [--tuned-as-graph]
         [--no-analysis] [--jobs N]
         [--experiment config/experiment.yaml] [--bags bags] [--results results] [--duration S]
         [--docs DIR [--readme README.md]] [--view [--view-port PORT]] [--realtime [--load N]]
@@ -92,7 +96,13 @@ from typing import TextIO
 
 from fuzzypi_bag.errors import BagError
 from fuzzypi_bag.record_core import missed_at_start
-from fuzzypi_experiments.experiment import COMPENSATED, TUNED, experiment_cases, tuned_cases
+from fuzzypi_experiments.experiment import (
+    COMPENSATED,
+    TUNED,
+    estimated_cases,
+    experiment_cases,
+    tuned_cases,
+)
 from fuzzypi_experiments.realtime_figures import realtime_figures
 from fuzzypi_experiments.replay_check import parameters_recorded_late
 from fuzzypi_sim.config import ENGINES
@@ -398,6 +408,12 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         help="skip the runs on the estimated torso state (the experiment file's estimator runs)",
     )
     parser.add_argument(
+        '--estimated-as-graph',
+        action='store_true',
+        help='run those on the estimated torso state as graph runs recorded to bags (default: in '
+        'process by the analysis, the same numbers, no bags)',
+    )
+    parser.add_argument(
         '--no-tuned',
         dest='tuned',
         action='store_false',
@@ -495,10 +511,13 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     return args
 
 
-def in_process_runs(file: Path) -> set[str]:
-    """The names of the experiment file's tuned and compensated runs (in process by default)."""
-    doc = experiment_cases(str(file))[1]
-    return {c.name for section in (TUNED, COMPENSATED) for c in tuned_cases(doc, section)}
+def in_process_runs(file: Path) -> dict[str, str]:
+    """The experiment file's runs made in process by default, each with the option that makes
+    it a graph run instead: the estimated, tuned and compensated ones."""
+    cases, doc = experiment_cases(str(file))
+    runs = {c.name: '--estimated-as-graph' for c in estimated_cases(cases, doc)}
+    tuned = (c for section in (TUNED, COMPENSATED) for c in tuned_cases(doc, section))
+    return runs | {c.name: '--tuned-as-graph' for c in tuned}
 
 
 def cpu_count() -> int:
@@ -547,7 +566,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parse_args(argv)
         # --realtime has no analysis to make them in: its tuned runs are graph runs, as ever
         as_graph = args.tuned and (args.tuned_as_graph or args.realtime)
-        experiment = load_experiment(args.experiment, args.duration, args.estimator, as_graph)
+        estimated = args.estimator and (args.estimated_as_graph or args.realtime)
+        experiment = load_experiment(args.experiment, args.duration, estimated, as_graph)
         if args.view_port is not None and not 0 < args.view_port < 65536:
             raise ExperimentError(f'--view-port must be 1..65535, got {args.view_port}')
         experiment = replace(
@@ -565,11 +585,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise ExperimentError(f'--stall-timeout must be > 0 s, got {stall_timeout}')
         names = [c.name for c in experiment.cases]
         unknown = [n for n in args.only if n not in names]
-        in_process = set() if as_graph or not unknown else in_process_runs(args.experiment)
-        if unknown and set(unknown) <= in_process:
+        in_process = in_process_runs(args.experiment) if unknown else {}
+        if unknown and set(unknown) <= set(in_process):
+            flags = sorted({in_process[n] for n in unknown})
             raise ExperimentError(
-                f'--only {", ".join(unknown)}: a tuned run, made in process by the analysis '
-                'unless --tuned-as-graph asks for its graph run'
+                f'--only {", ".join(unknown)}: made in process by the analysis unless '
+                f'{" / ".join(flags)} asks for its graph run'
             )
         if unknown:
             raise ExperimentError(
@@ -610,12 +631,20 @@ def main(argv: Sequence[str] | None = None) -> int:
                 'numbers of a graph run, no bags; --tuned-as-graph records them)',
                 flush=True,
             )
+        if not estimated and args.estimator:
+            print(
+                f'{PROG}: the runs on the estimated torso state: in process by the analysis '
+                '(the numbers of a graph run, no bags; --estimated-as-graph records them)',
+                flush=True,
+            )
         command = [str(run_node), 'fuzzypi_experiments', 'analyze', '--bags', str(args.bags)]
         command += ['--out', str(args.results), '--experiment', str(args.experiment)]
-        command += [] if args.estimator else ['--no-estimator']
+        estimated_runs = 'bags' if estimated else 'batch' if args.estimator else 'none'
+        command += ['--estimated-runs', estimated_runs]
         tuned_runs = 'bags' if as_graph else 'batch' if args.tuned else 'none'
         command += ['--tuned-runs', tuned_runs]
         command += ['--duration', str(experiment.duration)]  # the graph runs' own
+        command += ['--jobs', str(args.jobs)] if args.jobs else []  # of its in-process runs
         command += ['--docs', str(args.docs)] if args.docs else []
         command += ['--readme', str(args.readme)] if args.readme else []
         command += ['--bags-engine', args.engine] if args.engine else []  # what recorded them

@@ -1,7 +1,8 @@
 """``analyze``: Table 2 and Figs. 6-10 from the recorded bags, and nothing else.
 
     analyze --bags bags --out results [--experiment config/experiment.yaml]
-            [--docs DIR [--readme README.md]] [--tuned-runs batch|bags|none] [--duration S]
+            [--docs DIR [--readme README.md]] [--tuned-runs batch|bags|none]
+            [--estimated-runs batch|bags|none] [--duration S]
             [--engines pybullet,mujoco] [--bags-engine pybullet]
 
 Wires the parts: the runs of the experiment file read from ``bags/<condition>_<controller>/``
@@ -20,15 +21,20 @@ from: ``batch`` (the default, what ``make demo`` does) runs their cases here, in
 (``batch.case_parameters``: the node files, then the case's parameter file) and on the bags'
 engine: the numbers a lockstep graph run records, bit for bit (tests/test_experiment.py), with
 no bag; ``bags`` reads the bags of ``run_experiment --tuned-as-graph`` where they are there;
-``none`` leaves both sections empty (``run_experiment --no-tuned``). ``--duration``: the sim s of
-those in-process runs (default: the experiment file's; ``run_experiment --duration`` passes its
-own).
+``none`` leaves both sections empty (``run_experiment --no-tuned``). ``--estimated-runs`` says
+the same of the runs on the estimated torso state (``estimator``: sim_node ``torso_state:
+estimator``, estimator_node between it and the controllers): ``batch`` (the default) runs them
+here with estimator_node's core in the loop, the graph run's numbers bit for bit
+(tests/test_estimator_node.py); ``bags`` reads ``run_experiment --estimated-as-graph``'s bags.
+``--duration``: the sim s of those in-process runs (default: the experiment file's;
+``run_experiment --duration`` passes its own).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -36,7 +42,7 @@ from pathlib import Path
 from fuzzypi_sim.config import ENGINES
 from fuzzypi_sim.settle_cache import SettleCache
 
-from fuzzypi_experiments.batch import collector_paused, default_engine
+from fuzzypi_experiments.batch import CasePool, collector_paused, default_engine, simulate_cases
 from fuzzypi_experiments.engine_tables import deviations, engine_table, parse_engines
 from fuzzypi_experiments.estimator_accuracy import load_comparison
 from fuzzypi_experiments.experiment import (
@@ -57,12 +63,13 @@ from fuzzypi_experiments.results_pages import (
     update_readme,
     write_pages,
 )
-from fuzzypi_experiments.runs import AnalysisError, load_runs
+from fuzzypi_experiments.runs import AnalysisError, RunSeries, load_runs
 
 STUDY_SUMMARY = 'study_default.json'  # in the docs folder: the default study's summary.json
-# --tuned-runs: where table2.json's tuned and compensated sections come from (their `source`)
+# --estimated-runs, --tuned-runs: where table2.json's estimate, tuned and compensated sections
+# come from (their `source`)
 BATCH, BAGS, NONE = 'batch', 'bags', 'none'
-TUNED_SOURCES = (BATCH, BAGS, NONE)
+RUN_SOURCES = (BATCH, BAGS, NONE)
 
 
 def batch_deviations(
@@ -72,10 +79,12 @@ def batch_deviations(
     engine: str | None = None,
     log: Callable[[str], None] | None = None,
     progress: Callable[[str, float, float], None] | None = None,
+    pool: CasePool | None = None,
 ) -> dict[str, dict[str, dict[str, float]]]:
     """Table 2's metric of each case run in process (``batch.simulate_case``, ``engine``: the
     sim's, None: config/sim.yaml's) for ``duration`` s: condition -> controller -> axis -> m.
-    ``progress(name, t, duration)`` is told the sim time as a run goes, ``log`` each result."""
+    ``progress(name, t, duration)`` is told the sim time as a run goes, ``log`` each result;
+    ``pool``: the worker processes to run them in (None: this process)."""
 
     def done(case: Case, wall: float, dev: Mapping[str, float]) -> str:
         return (
@@ -85,15 +94,51 @@ def batch_deviations(
 
     with SettleCache() as cache:
         return deviations(
-            cases, duration, metric_start, engine, cache, log, progress, done
+            cases, duration, metric_start, engine, cache, log, progress, done, pool
         )  # fmt: skip
+
+
+def batch_estimated(
+    cases: Sequence[Case],
+    duration: float,
+    engine: str | None = None,
+    log: Callable[[str], None] | None = None,
+    progress: Callable[[str, float, float], None] | None = None,
+    pool: CasePool | None = None,
+) -> tuple[dict[Case, RunSeries], dict[str, dict]]:
+    """The runs on the estimated torso state in process (``batch.simulate_case``: estimator_node's
+    core between the sim and the controllers, the numbers of the graph run bit for bit), each
+    for ``duration`` s on ``engine`` (``pool``: the worker processes to run them in): each case's
+    series and the estimator's accuracy by run."""
+    series: dict[Case, RunSeries] = {}
+    accuracy: dict[str, dict] = {}
+
+    def show(name: str, t: float) -> None:
+        if progress is not None:
+            progress(name, t, duration)
+
+    with SettleCache() as cache:
+        runs = simulate_cases(
+            cases, duration, engine=engine, pool=pool, settle_cache=cache, progress=show
+        )
+        for case, run in zip(cases, runs, strict=True):
+            if run.torso is None:
+                raise AnalysisError(f'{case.name}: not a run on the estimated torso state')
+            series[case], accuracy[case.name] = run.series, run.torso.accuracy()
+            if log is not None:
+                a = accuracy[case.name]
+                log(
+                    f'[{case.name}] done: {duration:g} s of sim time in process (batch, no bag) '
+                    f'in {run.wall:.1f} s: torso position error max {a["position_max_mm"]:.3f} mm'
+                )
+    return series, accuracy
 
 
 def analyse(
     bags: Path,
     out: Path,
     experiment_file: Path,
-    estimator: bool = True,
+    estimated_runs: str = BATCH,
     docs: Path | None = None,
     readme: Path | None = None,
     other_engines: Sequence[str] = (),
@@ -102,15 +147,17 @@ def analyse(
     tuned_runs: str = BATCH,
     duration: float | None = None,
     progress: Callable[[str, float, float], None] | None = None,
+    jobs: int = 1,
 ) -> dict:
     """Read the experiment's bags; write table2.json, the figures and report.md into ``out``.
 
-    The runs on the estimated torso state (``<run>_estimated``) are read where their bags are
-    there (none with ``estimator`` False) into table2.json's ``estimate``, those of the tuned
-    controllers (``tuned:``, ``compensated:``) into its ``tuned`` and ``compensated``, each with
-    its ``source``: ``tuned_runs`` ``batch`` runs them in process for ``duration`` s (None: the
-    experiment file's) on the bags' engine (``progress``, ``log``: told how they go), ``bags``
-    reads their bags where they are there, ``none`` runs none.
+    The runs on the estimated torso state (``<run>_estimated``) go into table2.json's
+    ``estimate``, those of the tuned controllers (``tuned:``, ``compensated:``) into its
+    ``tuned`` and ``compensated``, each with its ``source``: ``estimated_runs`` and
+    ``tuned_runs`` ``batch`` runs them in process for ``duration`` s (None: the experiment
+    file's) on the bags' engine (``progress``, ``log``: told how they go), ``bags`` reads their
+    bags where they are there, ``none`` runs none; ``jobs``: the worker processes of the
+    in-process runs (``batch.simulate_cases``).
     ``docs``: also write the results pages there; ``readme`` (with ``docs``): rewrite its
     generated headline from them. ``other_engines``: the experiment's cases and the tuned ones
     whose bags are there run again on each, in process (``engine_tables``), into table2.json's
@@ -118,65 +165,79 @@ def analyse(
     ``log`` is told each of those runs."""
     if readme is not None and docs is None:
         raise ResultsPageError(f'{readme}: the headline is made from the results pages: give docs')
-    if tuned_runs not in TUNED_SOURCES:
-        raise AnalysisError(
-            f'tuned_runs: expected one of {list(TUNED_SOURCES)}, got {tuned_runs!r}'
-        )
+    for key, value in (('estimated_runs', estimated_runs), ('tuned_runs', tuned_runs)):
+        if value not in RUN_SOURCES:
+            raise AnalysisError(f'{key}: expected one of {list(RUN_SOURCES)}, got {value!r}')
     cases, experiment = experiment_cases(str(experiment_file))
     conditions = list(experiment['conditions'])
     controllers = list(experiment['controllers'])
     metric_start = float(experiment['metric_start'])
     runs = load_runs(bags, [case.name for case in cases])
     table = table2(runs, conditions, controllers, metric_start, experiment.get('paper_table2', {}))
-    found = [c for c in estimated_cases(cases, experiment) if (bags / c.name).is_dir()]
-    estimated = load_runs(bags, [c.name for c in found]) if estimator else {}
-    table['estimate'] = estimate_table(
-        table['ours'],
-        {(c.condition, c.controller): estimated[c.name] for c in found if c.name in estimated},
-        {name: load_comparison(bags / name).accuracy() for name in estimated},
-        metric_start,
-    )
-    # The study-tuned controllers (experiment.yaml tuned: and compensated:): in process, or
-    # from their bags where they are there, or none.
-    run_duration = float(experiment['duration']) if duration is None else float(duration)
-    for section in (TUNED, COMPENSATED):
-        files = dict(experiment.get(section) or {})
-        table[section] = {'files': files, 'ours': {}, 'source': tuned_runs}
-        if tuned_runs == BATCH:
-            table[section]['ours'] = batch_deviations(
-                tuned_cases(experiment, section),
-                run_duration,
-                metric_start,
-                bags_engine,
-                log,
-                progress,
+    # every in-process run below in the same workers: each settles a stance once
+    with CasePool(jobs) as pool:
+        run_duration = float(experiment['duration']) if duration is None else float(duration)
+        # The runs on the estimated torso state: in process, or from their bags where they are
+        # there, or none.
+        wanted = estimated_cases(cases, experiment) if estimated_runs != NONE else []
+        if estimated_runs == BATCH:
+            series, accuracy = batch_estimated(
+                wanted, run_duration, bags_engine, log, progress, pool
             )
-        elif tuned_runs == BAGS:
-            found = [c for c in tuned_cases(experiment, section) if (bags / c.name).is_dir()]
-            found_runs = load_runs(bags, [c.name for c in found])
-            for c in found:
-                deviation = mean_abs_deviation(found_runs[c.name], metric_start)
-                table[section]['ours'].setdefault(c.condition, {})[c.controller] = deviation
-    if other_engines:
-        recorded = table[TUNED]['ours']  # the tuned runs of this analysis
-        tuned = [
-            c
-            for c in tuned_cases(experiment, TUNED)
-            if c.controller in recorded.get(c.condition, {})
-        ]
-        table['engine'] = default_engine() if bags_engine is None else bags_engine
-        table['other_engines'] = {
-            engine: engine_table(
-                cases,
-                tuned,
-                table[TUNED]['files'],
-                run_duration,
-                metric_start,
-                engine,
-                log,
-            )
-            for engine in other_engines
-        }
+        else:
+            found = [c for c in wanted if (bags / c.name).is_dir()]
+            runs_found = load_runs(bags, [c.name for c in found])
+            series = {c: runs_found[c.name] for c in found}
+            accuracy = {c.name: load_comparison(bags / c.name).accuracy() for c in found}
+        table['estimate'] = estimate_table(
+            table['ours'],
+            {(c.condition, c.controller): run for c, run in series.items()},
+            accuracy,
+            metric_start,
+        )
+        table['estimate']['source'] = estimated_runs
+        # The study-tuned controllers (experiment.yaml tuned: and compensated:): in process, or
+        # from their bags where they are there, or none.
+        for section in (TUNED, COMPENSATED):
+            files = dict(experiment.get(section) or {})
+            table[section] = {'files': files, 'ours': {}, 'source': tuned_runs}
+            if tuned_runs == BATCH:
+                table[section]['ours'] = batch_deviations(
+                    tuned_cases(experiment, section),
+                    run_duration,
+                    metric_start,
+                    bags_engine,
+                    log,
+                    progress,
+                    pool,
+                )
+            elif tuned_runs == BAGS:
+                found = [c for c in tuned_cases(experiment, section) if (bags / c.name).is_dir()]
+                found_runs = load_runs(bags, [c.name for c in found])
+                for c in found:
+                    deviation = mean_abs_deviation(found_runs[c.name], metric_start)
+                    table[section]['ours'].setdefault(c.condition, {})[c.controller] = deviation
+        if other_engines:
+            recorded = table[TUNED]['ours']  # the tuned runs of this analysis
+            tuned = [
+                c
+                for c in tuned_cases(experiment, TUNED)
+                if c.controller in recorded.get(c.condition, {})
+            ]
+            table['engine'] = default_engine() if bags_engine is None else bags_engine
+            table['other_engines'] = {
+                engine: engine_table(
+                    cases,
+                    tuned,
+                    table[TUNED]['files'],
+                    run_duration,
+                    metric_start,
+                    engine,
+                    log,
+                    pool,
+                )
+                for engine in other_engines
+            }
     out.mkdir(parents=True, exist_ok=True)
     (out / 'table2.json').write_text(json.dumps(table, indent=2, sort_keys=True) + '\n')
     figures = write_figures(runs, conditions, controllers, out, metric_start)
@@ -200,6 +261,17 @@ def _progress(name: str, t: float, duration: float) -> None:
     _drawn[0] = len(line)
 
 
+def in_process_jobs(asked: int | None, experiment_file: Path) -> int:
+    """``--jobs`` as asked (at least 1), else the experiment file's ``jobs`` capped at the CPUs
+    this process may run on."""
+    if asked is not None:
+        if asked < 1:
+            raise AnalysisError(f'--jobs must be >= 1, got {asked}')
+        return asked
+    jobs = experiment_cases(str(experiment_file))[1].get('jobs', 1)
+    return max(1, min(int(jobs), len(os.sched_getaffinity(0))))
+
+
 def _say(text: str) -> None:
     """``text`` on a line of its own, the progress line cleared first."""
     if _drawn[0]:
@@ -214,10 +286,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--out', default='results', help='where table2.json, report.md, PNGs go')
     parser.add_argument('--experiment', default='config/experiment.yaml')
     parser.add_argument(
+        '--estimated-runs',
+        choices=RUN_SOURCES,
+        default=BATCH,
+        help="the experiment file's runs on the estimated torso state: batch (default) runs them "
+        'here in process, the numbers of a graph run, no bag; bags reads the bags of '
+        'run_experiment --estimated-as-graph; none: no such runs',
+    )
+    parser.add_argument(
         '--no-estimator',
-        dest='estimator',
-        action='store_false',
-        help='leave out the runs on the estimated torso state (<run>_estimated bags)',
+        dest='estimated_runs',
+        action='store_const',
+        const=NONE,
+        help='the same as --estimated-runs none',
     )
     parser.add_argument(
         '--docs',
@@ -240,7 +321,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         '--tuned-runs',
-        choices=TUNED_SOURCES,
+        choices=RUN_SOURCES,
         default=BATCH,
         help="the experiment file's tuned and compensated runs: batch (default) runs them here "
         'in process, the numbers of a graph run, no bag; bags reads the bags of run_experiment '
@@ -251,6 +332,13 @@ def main(argv: list[str] | None = None) -> int:
         type=float,
         metavar='S',
         help="sim s of the in-process runs (default: the experiment file's)",
+    )
+    parser.add_argument(
+        '--jobs',
+        type=int,
+        metavar='N',
+        help="worker processes of the in-process runs (default: the experiment file's `jobs`, at "
+        'most one per CPU)',
     )
     args = parser.parse_args(argv)
     if args.readme and not args.docs:
@@ -265,7 +353,7 @@ def main(argv: list[str] | None = None) -> int:
                 resolve_path(args.bags),
                 resolve_path(args.out),
                 resolve_path(args.experiment),
-                args.estimator,
+                args.estimated_runs,
                 docs=resolve_path(args.docs) if args.docs else None,
                 readme=resolve_path(args.readme) if args.readme else None,
                 other_engines=others,
@@ -274,6 +362,7 @@ def main(argv: list[str] | None = None) -> int:
                 tuned_runs=args.tuned_runs,
                 duration=args.duration,
                 progress=_progress,
+                jobs=in_process_jobs(args.jobs, resolve_path(args.experiment)),
             )
     except (AnalysisError, ResultsPageError, OSError) as exc:
         print(f'analyze: error: {exc}', file=sys.stderr)

@@ -37,11 +37,14 @@ import csv
 import gc
 import json
 import math
+import multiprocessing as mp
+import multiprocessing.util as mp_util
 import sys
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import closing, contextmanager
 from dataclasses import dataclass
+from multiprocessing.pool import Pool
 from pathlib import Path
 from typing import Any
 
@@ -50,13 +53,22 @@ import yaml
 from fuzzypi_common.frames import torso_pitch
 from fuzzypi_common.stamps import period_ns as stamps_period_ns
 from fuzzypi_common.stamps import seconds
-from fuzzypi_control.config import controller_step, fuzzy_pi_parameters, ik_step, read_documents
+from fuzzypi_control.config import (
+    controller_step,
+    fuzzy_pi_parameters,
+    ik_step,
+    read_documents,
+    read_urdf,
+    robot_parameters,
+)
 from fuzzypi_control.control_step import ControlStep
+from fuzzypi_control.estimator import Estimate, EstimatorStep, estimator_step
 from fuzzypi_sim.commands import check_command
 from fuzzypi_sim.config import ENGINES, WorldConfig
 from fuzzypi_sim.plants import humanoid_world
 from fuzzypi_sim.settle_cache import SettleCache
 
+from fuzzypi_experiments.estimator_accuracy import TorsoComparison
 from fuzzypi_experiments.experiment import Case, experiment_cases
 from fuzzypi_experiments.paper_metrics import mean_abs_deviation
 from fuzzypi_experiments.params import node_parameters, resolve_path
@@ -69,7 +81,9 @@ NODE_FILES = {
     'sim_node': (ROBOT, 'config/sim.yaml'),
     'ik_node': (ROBOT, 'config/ik.yaml'),
     'fuzzy_pi_node': (ROBOT, 'config/fuzzy_pi.yaml'),
+    'estimator_node': (ROBOT, 'config/estimator.yaml'),
 }
+ESTIMATED_TWIST = '/torso/twist'  # ik_node's torso_twist_topic for the estimator's twist
 RUN_COLUMNS = {
     'scenario': 'scenario name',
     'controller': 'controller name (the experiment file)',
@@ -90,6 +104,7 @@ class BatchRun:
     plant: PlantSeries
     world: WorldConfig
     wall: float  # [s]
+    torso: TorsoComparison | None = None  # a run on the estimate: the estimate beside the truth
 
 
 def simulate(
@@ -101,16 +116,25 @@ def simulate(
     progress: Callable[[float], None] | None = None,
     documents: Mapping[str, str] | None = None,
     settle_cache: SettleCache | None = None,
+    estimator: Mapping[str, Any] | None = None,
 ) -> BatchRun:
     """Run the closed loop for ``duration`` sim seconds on flat node parameters (``documents``:
     fuzzy_pi_node's rules and trajectory texts, else read from its parameters). Runs given one
-    ``settle_cache`` settle each stance once (:class:`fuzzypi_sim.settle_cache.SettleCache`)."""
+    ``settle_cache`` settle each stance once (:class:`fuzzypi_sim.settle_cache.SettleCache`).
+    ``estimator``: estimator_node's flat parameters, for a run on the estimated torso state (the
+    graph's sim_node ``torso_state: estimator``): the controllers answer the estimate made from
+    what the driver publishes, as ``estimator_node`` makes it, instead of the sim's truth."""
     start = time.monotonic()
     control = ControlStep(ik_step(ik), controller_step(ctl, documents))
     period_ns = stamps_period_ns(sim['control_period'])
     stop_ns = stamps_period_ns(duration)
     config = WorldConfig.from_parameters(sim)
+    estimate = None
+    if estimator is not None:
+        estimate = estimator_step(estimator, read_urdf(robot_parameters(estimator)))
+    twist_estimated = ik.get('torso_twist_topic') == ESTIMATED_TWIST
     steps: list[tuple] = []
+    torso: list[tuple] = []  # (truth, estimate) of a run on the estimate
     with closing(humanoid_world(config, settle_cache)) as world:
         limits = np.asarray(world.velocity_limits, dtype=float)
         index = {n: i for i, n in enumerate(world.joint_names)}
@@ -119,20 +143,25 @@ def simulate(
         step = 0
         while True:
             stamp_ns = step * period_ns
-            h = state.angular_momentum.tolist()
-            twist = None  # the sim's truth, as /torso/twist and /truth/torso/twist carry it here
-            if control.ik.compensation is not None:
-                twist = tuple(v.tolist() for v in state.torso_twist)
-            result = control.step(  # the floats the messages carry (tolist: the same values)
-                stamp_ns,
-                state.joint_names,
-                state.positions.tolist(),
-                state.torso_position.tolist(),
-                state.torso_orientation.tolist(),
-                h,
-                twist,
+            compensating = control.ik.compensation is not None
+            if estimate is None:  # the floats the messages carry (tolist: the same values)
+                pose = (state.torso_position.tolist(), state.torso_orientation.tolist())
+                h = state.angular_momentum.tolist()
+                # the sim's truth, as /torso/twist and /truth/torso/twist carry it here
+                twist = tuple(v.tolist() for v in state.torso_twist) if compensating else None
+            else:
+                e = _estimate(estimate, stamp_ns, state)
+                pose = (e.position.tolist(), e.orientation.tolist())
+                h = e.angular_momentum.tolist()
+                twist = None  # ik_node's torso_twist_topic: the estimate's, or the sim's truth
+                if compensating:
+                    chosen = (e.velocity, e.angular_velocity) if twist_estimated else None
+                    twist = tuple(v.tolist() for v in (chosen or state.torso_twist))
+                torso.append((state, e))
+            result = control.step(
+                stamp_ns, state.joint_names, state.positions.tolist(), *pose, h, twist
             )
-            steps.append((stamp_ns, state, h, result.output, result.answer.qdot))
+            steps.append((stamp_ns, state, h, result.output, result.answer.qdot, pose[0]))
             if stamp_ns >= stop_ns or state.fallen:
                 break
             check = check_command(result.answer.qdot, limits)
@@ -140,7 +169,40 @@ def simulate(
             step += 1
             if progress is not None and step % 250 == 0:
                 progress(seconds(step * period_ns))
-    return BatchRun(_series(name, steps), _plant(steps, arm), config, time.monotonic() - start)
+    return BatchRun(
+        _series(name, steps),
+        _plant(steps, arm),
+        config,
+        time.monotonic() - start,
+        _comparison(torso) if torso else None,
+    )
+
+
+def _estimate(estimate: EstimatorStep, stamp_ns: int, state) -> Estimate:
+    """estimator_node's answer to one state: its ``/joint_states``, then its ``/imu/torso``
+    (the floats those messages carry; the IMU in the estimator's own frame)."""
+    estimate.joint_state(stamp_ns, state.joint_names, state.positions, state.velocities)
+    e = estimate.imu(
+        stamp_ns,
+        estimate.imu_frame,
+        state.torso_orientation.tolist(),
+        state.imu_angular_velocity.tolist(),
+    )
+    if e is None:  # both halves of the stamp are in: an estimate or a RejectedInputError
+        raise AssertionError(f'estimator: no estimate at {stamp_ns} ns')
+    return e
+
+
+def _comparison(torso: list[tuple]) -> TorsoComparison:
+    truth, estimate = zip(*torso, strict=True)
+    return TorsoComparison(
+        np.array([s.torso_position for s in truth]),
+        np.array([s.torso_orientation for s in truth]),
+        np.array([s.angular_momentum for s in truth]),
+        np.array([[float(v) for v in e.position] for e in estimate]),
+        np.array([[float(v) for v in e.orientation] for e in estimate]),
+        np.array([[float(v) for v in e.angular_momentum] for e in estimate]),
+    )
 
 
 @contextmanager
@@ -161,7 +223,7 @@ def collector_paused() -> Iterator[None]:
 def _series(name: str, steps: list[tuple]) -> RunSeries:
     outs = [s[3] for s in steps]
     stamps = np.array([seconds(s[0]) for s in steps])
-    orientation = np.array([s[1].torso_orientation for s in steps])
+    orientation = np.array([s[1].torso_orientation for s in steps])  # the IMU's
     t = np.array([o.trajectory_time for o in outs], dtype=float)
     return RunSeries(
         name=name,
@@ -172,6 +234,7 @@ def _series(name: str, steps: list[tuple]) -> RunSeries:
         pitch_t=stamps,
         pitch=torso_pitch(*(np.ascontiguousarray(c) for c in orientation.T)),
         t0=float(stamps[0] - t[0]),
+        torso_position=np.array([s[5] for s in steps], dtype=float),  # what /torso/pose carried
     )
 
 
@@ -198,7 +261,9 @@ def case_parameters(
     (``Case.params_files``) come after the node files, as the graph gives them to ik_node and
     fuzzy_pi_node, and set its mode themselves (its controller is a name, not a mode)."""
     sim = node_parameters(
-        'sim_node', NODE_FILES['sim_node'], {'payload_mass': case.payload_mass, **_engine(engine)}
+        'sim_node',
+        NODE_FILES['sim_node'],
+        {'payload_mass': case.payload_mass, 'torso_state': case.torso_state, **_engine(engine)},
     )
     ik = node_parameters('ik_node', (*NODE_FILES['ik_node'], *case.params_files))
     mode = {} if case.params_files else {'mode': case.controller}
@@ -221,9 +286,89 @@ def simulate_case(
 ) -> BatchRun:
     """One case of the experiment (its condition's payload, its controller) for ``duration`` sim
     seconds; its ``series`` has one row per control step, as the bag has. ``controller_overrides``
-    replace fuzzy_pi_node parameters (e.g. another ``rules_path``); ``engine``: the sim's."""
+    replace fuzzy_pi_node parameters (e.g. another ``rules_path``); ``engine``: the sim's. A case
+    on the estimated torso state (``Case.torso_state``) runs with estimator_node's core."""
     parameters = case_parameters(case, controller_overrides, engine)
-    return simulate(case.name, *parameters, duration, progress, settle_cache=settle_cache)
+    estimator = None
+    if case.torso_state == 'estimator':  # estimator_node's parameters, as the graph gives them
+        tool = {'payload_mass': case.payload_mass}
+        estimator = node_parameters('estimator_node', NODE_FILES['estimator_node'], tool)
+    return simulate(
+        case.name, *parameters, duration, progress, settle_cache=settle_cache, estimator=estimator
+    )
+
+
+class CasePool:
+    """Worker processes for :func:`simulate_cases`, forked from this process (its modules
+    imported, nothing loaded again), each keeping a settle cache of its own for its life: a
+    stance is settled once per worker, however many calls use the pool. ``jobs`` 1: no worker,
+    the runs in this process. The workers start with the first runs given to them; close the
+    pool (or use it as a context manager) to end them."""
+
+    def __init__(self, jobs: int) -> None:
+        self.jobs = max(1, int(jobs))
+        self._pool: Pool | None = None
+
+    def imap(self, work: list[tuple[Case, float, str | None]]) -> Iterator[BatchRun]:
+        if self.jobs == 1:
+            raise RuntimeError('a CasePool of one job has no workers')
+        if self._pool is None:
+            self._pool = mp.get_context('fork').Pool(self.jobs, initializer=_start_worker)
+        return self._pool.imap(_worker_run, work)
+
+    def close(self) -> None:
+        """Let the workers finish and exit (their settle caches closed at their exit)."""
+        if self._pool is not None:
+            self._pool.close()
+            self._pool.join()
+            self._pool = None
+
+    def __enter__(self) -> CasePool:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, *exc: object) -> None:
+        if kind is not None and self._pool is not None:
+            self._pool.terminate()
+        self.close()
+
+
+def simulate_cases(
+    cases: Sequence[Case],
+    duration: float,
+    *,
+    engine: str | None = None,
+    pool: CasePool | None = None,
+    settle_cache: SettleCache | None = None,
+    progress: Callable[[str, float], None] | None = None,
+) -> Iterator[BatchRun]:
+    """:func:`simulate_case` of each case for ``duration`` s on ``engine``, the runs in the order
+    of ``cases``: in this process (``settle_cache``; ``progress(name, t)`` told each run's sim
+    time), or in the workers of ``pool`` (a run is seen when it is done). The same numbers either
+    way: no run depends on another, nor on the process it ran in."""
+    if pool is not None and pool.jobs > 1 and len(cases) > 1:
+        yield from pool.imap([(case, duration, engine) for case in cases])
+        return
+    for case in cases:
+
+        def show(t: float, name: str = case.name) -> None:
+            if progress is not None:
+                progress(name, t)
+
+        yield simulate_case(case, duration, show, settle_cache=settle_cache, engine=engine)
+
+
+_worker_cache: list[SettleCache] = []  # the settle cache of a CasePool worker process
+
+
+def _start_worker() -> None:
+    cache = SettleCache()
+    _worker_cache.append(cache)
+    mp_util.Finalize(cache, cache.close, exitpriority=10)  # at the worker's exit
+
+
+def _worker_run(work: tuple[Case, float, str | None]) -> BatchRun:
+    case, duration, engine = work
+    return simulate_case(case, duration, settle_cache=_worker_cache[0], engine=engine)
 
 
 def simulate_scenario(

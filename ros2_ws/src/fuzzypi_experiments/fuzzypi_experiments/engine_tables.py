@@ -21,7 +21,7 @@ from typing import Any
 from fuzzypi_sim.config import ENGINES
 from fuzzypi_sim.settle_cache import SettleCache
 
-from fuzzypi_experiments.batch import default_engine, simulate_case
+from fuzzypi_experiments.batch import CasePool, default_engine, simulate_cases
 from fuzzypi_experiments.experiment import Case
 from fuzzypi_experiments.paper_metrics import mean_abs_deviation
 from fuzzypi_experiments.runs import AnalysisError
@@ -59,20 +59,24 @@ def deviations(
     log: Callable[[str], None] | None = None,
     progress: Callable[[str, float, float], None] | None = None,
     done: Callable[[Case, float, Mapping[str, float]], str] | None = None,
+    pool: CasePool | None = None,
 ) -> dict[str, dict[str, dict[str, float]]]:
     """Table 2's metric of each case run in process on ``engine`` (None: config/sim.yaml's):
     condition -> controller -> axis -> mean abs(desired - measured) from ``metric_start`` [m].
     ``progress(name, t, duration)`` is told the sim time as a run goes; ``log`` gets a line per
-    case, ``done(case, wall_s, deviation)``'s if given."""
+    case, ``done(case, wall_s, deviation)``'s if given; ``pool``: the worker processes to run
+    them in (``batch.simulate_cases``; None: this process)."""
     name = default_engine() if engine is None else engine
     out: dict[str, dict[str, dict[str, float]]] = {}
-    for case in cases:
 
-        def show(t: float, run_name: str = case.name) -> None:
-            if progress is not None:
-                progress(run_name, t, duration)
+    def show(run_name: str, t: float) -> None:
+        if progress is not None:
+            progress(run_name, t, duration)
 
-        run = simulate_case(case, duration, show, settle_cache=settle_cache, engine=engine)
+    runs = simulate_cases(
+        cases, duration, engine=engine, pool=pool, settle_cache=settle_cache, progress=show
+    )
+    for case, run in zip(cases, runs, strict=True):
         if run.series.t[-1] + 1e-9 < duration:
             raise AnalysisError(
                 f'{case.name} on {name}: the run stopped at {run.series.t[-1]:.3f} s of '
@@ -98,13 +102,14 @@ def engine_table(
     metric_start: float,
     engine: str,
     log: Callable[[str], None] | None = None,
+    pool: CasePool | None = None,
 ) -> dict[str, Any]:
     """table2.json's ``other_engines.<engine>``: the experiment's ``cases`` and the ``tuned``
     ones (their files ``tuned_files``, experiment.yaml's ``tuned:``) run on ``engine``, every
-    stance settled once."""
+    stance settled once per process (``pool``: the worker processes to run them in)."""
     with SettleCache() as cache:
-        ours = deviations(cases, duration, metric_start, engine, cache, log)
-        tuned_ours = deviations(tuned, duration, metric_start, engine, cache, log)
+        ours = deviations(cases, duration, metric_start, engine, cache, log, pool=pool)
+        tuned_ours = deviations(tuned, duration, metric_start, engine, cache, log, pool=pool)
     return {
         'source': SOURCE,
         'ours': ours,

@@ -8,7 +8,8 @@ from collections.abc import Iterable, Mapping
 Deviations = Mapping[str, Mapping[str, Mapping[str, float]]]
 
 
-# table2.json's tuned/compensated `source` of runs made in process (analyze --tuned-runs batch)
+# table2.json's tuned/compensated/estimate `source` of runs made in process (analyze --tuned-runs
+# batch, --estimated-runs batch)
 BATCH_SOURCE = 'batch'
 BATCH_NOTE = (
     'These runs came from the in-process batch (`fuzzypi_experiments.batch`: the same numbers '
@@ -17,8 +18,8 @@ BATCH_NOTE = (
 
 
 def source_note(section: Mapping) -> list[str]:
-    """The sentence that says a tuned or compensated section came from the in-process batch
-    (its table2.json ``source``), as a paragraph of its own; [] for runs read from bags."""
+    """The sentence that says a tuned, compensated or estimate section came from the in-process
+    batch (its table2.json ``source``), as a paragraph of its own; [] for runs read from bags."""
     return ['', BATCH_NOTE] if section.get('source') == BATCH_SOURCE else []
 
 

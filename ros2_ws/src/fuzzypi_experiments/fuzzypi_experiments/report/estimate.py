@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from fuzzypi_experiments.report.common import Deviations, lines
+from fuzzypi_experiments.report.common import Deviations, lines, source_note
 from fuzzypi_experiments.runs import AXES
 
 ESTIMATE_GOAL = 5.0  # % by which Table 2 on the estimate may differ from Table 2 on the truth
@@ -50,7 +50,7 @@ def markdown(
             '## Table 2 on the estimated torso state',
             '',
             accuracy,
-            'No run on the estimated torso state was recorded (`run_experiment.sh '
+            'No run on the estimated torso state was made (`run_experiment.sh '
             '--no-estimator`, or no `estimator.controllers` in the experiment file).',
         )
     rows = [
@@ -80,11 +80,12 @@ def markdown(
         rows,
         '',
         f'- The largest change of a deviation is {largest:.3f} %: {verdict(largest, worst_rms)}',
-        "- The estimate against the sim's ground truth (`/truth/torso/*`, recorded in the same "
-        'bags), over every step:',
+        "- The estimate against the sim's ground truth (`/truth/torso/*` of the same runs), over "
+        'every step:',
         '',
         '| run | steps | torso position error, max [mm] | orientation error, max [deg] '
         '| momentum RMS error x / y / z [% of range] | momentum range x / y / z [N m s] |',
         '| --- | --- | --- | --- | --- | --- |',
         accuracy,
+        source_note(estimate),
     )
