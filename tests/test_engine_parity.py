@@ -49,3 +49,34 @@ def test_every_case_names_each_figure_once_with_its_unit():
 def test_a_pipe_in_a_name_does_not_split_its_cell():
     (row,) = markdown([Figure('case', 'peak |x|', 'mm', {'pybullet': 1.0, 'mujoco': 2.0})])[2:]
     assert row.count(' | ') == 8 and 'peak \\|x\\|' in row
+
+
+def test_the_demo_report_shows_the_parity_page_with_its_own_stamp(tmp_path):
+    """make demo's report does not measure the parity again: analyze reads make parity's JSON
+    page (read_parity) and the report's section shows its figures as the page does, with the
+    page's stamp, and says how to make it where there is none; a page of another kind is
+    refused, naming the file."""
+    import json
+    from dataclasses import asdict
+
+    import pytest
+    from fuzzypi_experiments.analysis import read_parity
+    from fuzzypi_experiments.report import parity
+    from fuzzypi_experiments.runs import AnalysisError
+
+    figures = [
+        Figure('standing', 'torso height', 'mm', {'pybullet': 1091.2, 'mujoco': 1091.9}, 'abs', 2),
+        Figure('standing', 'foot force', 'N', {'pybullet': 300.0, 'mujoco': 330.0}, 'rel', 0.05),
+        Figure('sway', 'pitch', 'deg', {'pybullet': 0.3, 'mujoco': 0.44}),
+    ]
+    path = tmp_path / 'engine_parity.json'
+    path.write_text(json.dumps({'figures': as_json(figures), 'stamp': asdict(STAMP)}))
+    section = parity.markdown(read_parity(path))
+    assert STAMP.line('make parity') + ', not by this run' in section
+    assert 'Goals met: 1 of 2.' in section
+    assert section.endswith('\n'.join(markdown(figures)))  # the page's own table, row for row
+    assert read_parity(tmp_path / 'none.json') is None
+    assert 'No engine parity table yet: `make parity`' in parity.markdown(None)
+    path.write_text(json.dumps({'rows': []}))
+    with pytest.raises(AnalysisError, match=r'engine_parity\.json: not an engine_parity page'):
+        read_parity(path)

@@ -59,6 +59,7 @@ from fuzzypi_experiments.params import resolve_path
 from fuzzypi_experiments.report import write_report
 from fuzzypi_experiments.results_pages import (
     ResultsPageError,
+    Stamp,
     make_stamp,
     update_readme,
     write_pages,
@@ -148,6 +149,7 @@ def analyse(
     duration: float | None = None,
     progress: Callable[[str, float, float], None] | None = None,
     jobs: int = 1,
+    parity: Path | None = None,
 ) -> dict:
     """Read the experiment's bags; write table2.json, the figures and report.md into ``out``.
 
@@ -157,7 +159,8 @@ def analyse(
     ``tuned_runs`` ``batch`` runs them in process for ``duration`` s (None: the experiment
     file's) on the bags' engine (``progress``, ``log``: told how they go), ``bags`` reads their
     bags where they are there, ``none`` runs none; ``jobs``: the worker processes of the
-    in-process runs (``batch.simulate_cases``).
+    in-process runs (``batch.simulate_cases``). ``parity``: ``make parity``'s JSON page, shown
+    in the report (table2.json's ``engine_parity``; None where there is no such file).
     ``docs``: also write the results pages there; ``readme`` (with ``docs``): rewrite its
     generated headline from them. ``other_engines``: the experiment's cases and the tuned ones
     whose bags are there run again on each, in process (``engine_tables``), into table2.json's
@@ -238,6 +241,7 @@ def analyse(
                 )
                 for engine in other_engines
             }
+    table['engine_parity'] = read_parity(parity) if parity is not None else None
     out.mkdir(parents=True, exist_ok=True)
     (out / 'table2.json').write_text(json.dumps(table, indent=2, sort_keys=True) + '\n')
     figures = write_figures(runs, conditions, controllers, out, metric_start)
@@ -259,6 +263,24 @@ def _progress(name: str, t: float, duration: float) -> None:
     sys.stdout.write('\r' + line.ljust(_drawn[0]))
     sys.stdout.flush()
     _drawn[0] = len(line)
+
+
+def read_parity(path: Path) -> dict | None:
+    """``make parity``'s JSON page (engine_parity --docs): its figures and stamp, and the file
+    (relative to the project where it is in it); None where there is no such file."""
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text())
+        figures, stamp = data['figures'], data['stamp']
+    except (json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise AnalysisError(f'{path}: not an engine_parity page: {exc!r}') from exc
+    if not isinstance(stamp, dict):
+        raise AnalysisError(f'{path}: not an engine_parity page: its stamp is {stamp!r}')
+    root = resolve_path('.')
+    shown = path.relative_to(root) if path.is_relative_to(root) else path
+    made = Stamp.from_dict(stamp).line('make parity')
+    return {'file': str(shown), 'figures': figures, 'stamp': stamp, 'made': made}
 
 
 def in_process_jobs(asked: int | None, experiment_file: Path) -> int:
@@ -334,6 +356,13 @@ def main(argv: list[str] | None = None) -> int:
         help="sim s of the in-process runs (default: the experiment file's)",
     )
     parser.add_argument(
+        '--parity',
+        default='docs/results/engine_parity.json',
+        metavar='FILE',
+        help="make parity's JSON page, shown in the report where it is there (default: "
+        '%(default)s)',
+    )
+    parser.add_argument(
         '--jobs',
         type=int,
         metavar='N',
@@ -363,6 +392,7 @@ def main(argv: list[str] | None = None) -> int:
                 duration=args.duration,
                 progress=_progress,
                 jobs=in_process_jobs(args.jobs, resolve_path(args.experiment)),
+                parity=resolve_path(args.parity),
             )
     except (AnalysisError, ResultsPageError, OSError) as exc:
         print(f'analyze: error: {exc}', file=sys.stderr)

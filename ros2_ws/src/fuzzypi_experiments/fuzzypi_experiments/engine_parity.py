@@ -35,7 +35,7 @@ import math
 import sys
 from collections.abc import Callable, Mapping
 from contextlib import closing
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
@@ -48,6 +48,7 @@ from fuzzypi_experiments.batch import simulate_scenario as scenario_run
 from fuzzypi_experiments.experiment import experiment_cases
 from fuzzypi_experiments.paper_metrics import mean_abs_deviation
 from fuzzypi_experiments.params import node_parameters, resolve_path
+from fuzzypi_experiments.parity_figures import Figure, as_json, markdown
 from fuzzypi_experiments.push_response import push_deviation
 from fuzzypi_experiments.results_pages import Stamp, make_stamp
 from fuzzypi_experiments.scenario import load_scenario
@@ -62,34 +63,6 @@ PUSH_CONTROLLER = 'fuzzy_pi'
 PUSH_WINDOW = 2.0  # [s] from the push's start
 STAND_WINDOW = 2.0  # [s] of standing with the arm still after the settle, averaged
 STATIC_MM, STATIC_RATIO, TRACKING_RATIO = 2.0, 0.05, 0.01  # the issue's goals
-
-
-@dataclass(frozen=True)
-class Figure:
-    """One measured quantity on both engines."""
-
-    case: str
-    name: str
-    unit: str
-    values: dict[str, float]  # engine -> value
-    goal: str = ''  # '' none; 'abs' within ``limit`` in its unit; 'rel' within ``limit`` relative
-    limit: float = 0.0
-
-    @property
-    def difference(self) -> float:
-        return self.values['mujoco'] - self.values['pybullet']
-
-    @property
-    def relative(self) -> float:
-        base = self.values['pybullet']
-        return self.difference / abs(base) if base else math.nan
-
-    @property
-    def met(self) -> bool | None:
-        if not self.goal:
-            return None
-        off = abs(self.difference) if self.goal == 'abs' else abs(self.relative)
-        return bool(off <= self.limit)
 
 
 def sim_parameters(engine: str, **overrides: Any) -> dict[str, Any]:
@@ -260,31 +233,6 @@ def measure(log: Callable[[str], None] = print) -> list[Figure]:
     return figures
 
 
-def _num(value: float) -> str:
-    return f'{value:.5g}'
-
-
-def markdown(figures: list[Figure]) -> list[str]:
-    lines = [
-        '| case | figure | unit | PyBullet | MuJoCo | MuJoCo - PyBullet | relative | goal | met |',
-        '| --- | --- | --- | --- | --- | --- | --- | --- | --- |',
-    ]
-    for f in figures:
-        goal = ''
-        if f.goal == 'abs':
-            goal = f'within {f.limit:g} {f.unit}'
-        elif f.goal == 'rel':
-            goal = f'within {f.limit:.0%}'
-        met = {None: '', True: 'yes', False: 'no'}[f.met]
-        rel = '' if math.isnan(f.relative) else f'{f.relative:+.1%}'
-        case, name = (text.replace('|', '\\|') for text in (f.case, f.name))  # cells
-        lines.append(
-            f'| {case} | {name} | {f.unit} | {_num(f.values["pybullet"])} | '
-            f'{_num(f.values["mujoco"])} | {_num(f.difference)} | {rel} | {goal} | {met} |'
-        )
-    return lines
-
-
 def page(figures: list[Figure], stamp: Stamp) -> str:
     goals = [f for f in figures if f.goal]
     met = sum(1 for f in goals if f.met)
@@ -303,15 +251,6 @@ def page(figures: list[Figure], stamp: Stamp) -> str:
             '',
         ]
     )
-
-
-def as_json(figures: list[Figure]) -> list[dict[str, Any]]:
-    """The figures as JSON values (a relative difference to a zero is null)."""
-    rows = []
-    for f in figures:
-        rel = None if math.isnan(f.relative) else f.relative
-        rows.append({**asdict(f), 'difference': f.difference, 'relative': rel, 'met': f.met})
-    return rows
 
 
 def main(argv: list[str] | None = None) -> int:
