@@ -1,12 +1,13 @@
 """The driver contract's messages, built from a :class:`~fuzzypi_sim.state.WorldState`.
 
-One function per published thing: :func:`clock_cdr`, :func:`pose_cdr`, :func:`momentum_cdr`,
-:class:`JointStateCdr` (what the controllers answer from, serialized here: its CDR bytes),
-:func:`imu_message`, :func:`twist_message` (a step's state topics, all stamped with the step's
-integer-ns stamp; the pose, twist and momentum also go to ``/truth/torso/*``),
-:func:`support_messages` (``/support/cop``, ``/support/polygon``: the balance read-out of a plant
-that has one) and :func:`diagnostics_message` (``/diagnostics``). Frames and units are those of
-docs/driver-contract.md. :class:`StateTopics` publishes a step's messages.
+One function per published thing, each a step's CDR bytes (rclpy's publish of a message object
+converts it field by field first, a cost on the driver's every step): :func:`clock_cdr`,
+:func:`pose_cdr`, :func:`momentum_cdr`, :class:`JointStateCdr` (what the controllers answer
+from), :func:`imu_cdr`, :func:`twist_cdr` (all stamped with the step's integer-ns stamp; the pose,
+twist and momentum also go to ``/truth/torso/*``), :func:`support_cdr` (``/support/cop``,
+``/support/polygon``: the balance read-out of a plant that has one); and
+:func:`diagnostics_message` (``/diagnostics``, a message object, not sent every step). Frames and
+units are those of docs/driver-contract.md. :class:`StateTopics` publishes a step's messages.
 """
 
 from __future__ import annotations
@@ -15,13 +16,11 @@ import struct
 import time
 
 import numpy as np
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from fuzzypi_common.cdr import HEADER_LE, STAMP, padding, string_bytes
 from fuzzypi_common.qos import contract_publisher
 from fuzzypi_common.stamps import set_stamp, split_ns
 from geometry_msgs.msg import (
-    Point32,
     PointStamped,
     PolygonStamped,
     PoseStamped,
@@ -43,7 +42,10 @@ from fuzzypi_sim.state import WorldState
 # middleware would (fuzzypi_common.cdr; tests read them back with rclpy's deserializer, to the
 # bit).
 _POSE = struct.Struct('<7d')  # Point, Quaternion (xyzw)
-_VECTOR3 = struct.Struct('<3d')
+_VECTOR3 = struct.Struct('<3d')  # Vector3, Point
+_TWIST = struct.Struct('<6d')  # linear, angular
+_IMU = struct.Struct('<4d9d3d9d3d9d')  # orientation, angular velocity, acceleration, covariances
+_NO_COVARIANCE = (0.0,) * 9
 
 
 def clock_cdr(stamp_ns: int) -> bytes:
@@ -116,46 +118,42 @@ class JointStateCdr:
         return self._header(stamp_ns, *body)
 
 
-def imu_message(state: WorldState, t: Time, base_link: str) -> Imu:
-    """The torso IMU in ``base_link`` (its orientation: the torso's, in the world)."""
-    imu = Imu()
-    imu.header.stamp, imu.header.frame_id = t, base_link
-    o = imu.orientation
-    o.x, o.y, o.z, o.w = (float(v) for v in state.torso_orientation)
-    w, a = imu.angular_velocity, imu.linear_acceleration
-    w.x, w.y, w.z = (float(v) for v in state.imu_angular_velocity)
-    a.x, a.y, a.z = (float(v) for v in state.imu_linear_acceleration)
-    return imu
+def imu_cdr(header: StampedCdr, stamp_ns: int, state: WorldState) -> bytes:
+    """``sensor_msgs/Imu`` of the torso IMU (``header``: ``base_link``, ``body_alignment`` 8):
+    its orientation (the torso's, in the world), angular velocity and linear acceleration, every
+    covariance 0 (unknown, as a default Imu says)."""
+    return header(
+        stamp_ns,
+        _IMU.pack(
+            *state.torso_orientation,
+            *_NO_COVARIANCE,
+            *state.imu_angular_velocity,
+            *_NO_COVARIANCE,
+            *state.imu_linear_acceleration,
+            *_NO_COVARIANCE,
+        ),
+    )
 
 
-def twist_message(state: WorldState, t: Time, world_frame: str) -> TwistStamped:
-    """The torso frame's origin velocity and angular velocity, both in world axes."""
-    twist = TwistStamped()
-    twist.header.stamp, twist.header.frame_id = t, world_frame
+def twist_cdr(header: StampedCdr, stamp_ns: int, state: WorldState) -> bytes:
+    """``geometry_msgs/TwistStamped``: the torso frame's origin velocity and angular velocity,
+    both in world axes (``header``: the world frame, ``body_alignment`` 8)."""
     linear, angular = state.torso_twist
-    tl, ta = twist.twist.linear, twist.twist.angular
-    tl.x, tl.y, tl.z = (float(x) for x in linear)
-    ta.x, ta.y, ta.z = (float(x) for x in angular)
-    return twist
+    return header(stamp_ns, _TWIST.pack(*linear, *angular))
 
 
-def support_messages(
-    state: WorldState, stamp_ns: int, world_frame: str
-) -> tuple[PointStamped, PolygonStamped] | None:
-    """The centre of pressure and the support polygon of one step (world frame, on the ground;
-    NaN / empty without ground contact), or None for a plant without a balance read-out."""
+def support_cdr(
+    point_header: StampedCdr, polygon_header: StampedCdr, stamp_ns: int, state: WorldState
+) -> tuple[bytes, bytes] | None:
+    """``geometry_msgs/PointStamped`` of the centre of pressure and ``PolygonStamped`` of the
+    support polygon of one step (world frame, on the ground; NaN / empty without ground
+    contact; ``point_header`` with ``body_alignment`` 8, ``polygon_header`` 4), or None for a
+    plant without a balance read-out. The polygon's points are float32, as Point32 is."""
     if state.cop is None or state.support_polygon is None:
         return None
-    t = set_stamp(Time(), stamp_ns)
-    cop = PointStamped()
-    cop.header.stamp, cop.header.frame_id = t, world_frame
-    cop.point.x, cop.point.y, cop.point.z = (float(v) for v in state.cop)
-    polygon = PolygonStamped()
-    polygon.header.stamp, polygon.header.frame_id = t, world_frame
-    polygon.polygon.points = [
-        Point32(x=float(x), y=float(y), z=0.0) for x, y in state.support_polygon
-    ]
-    return cop, polygon
+    points = [v for x, y in state.support_polygon for v in (x, y, 0.0)]
+    polygon = struct.pack(f'<I{len(points)}f', len(points) // 3, *points)
+    return point_header(stamp_ns, _VECTOR3.pack(*state.cop)), polygon_header(stamp_ns, polygon)
 
 
 def diagnostics_message(name: str, status: DriverStatus) -> DiagnosticArray:
@@ -187,7 +185,9 @@ class StateTopics:
 
     def __init__(self, node: Node, torso_state: str, world_frame: str, base_link: str) -> None:
         self.world_frame, self.base_link = world_frame, base_link
-        self._world_header = StampedCdr(world_frame, 8)  # PoseStamped, Vector3Stamped
+        self._world_header = StampedCdr(world_frame, 8)  # Pose, Vector3, Twist, PointStamped
+        self._imu_header = StampedCdr(base_link, 8)
+        self._polygon_header = StampedCdr(world_frame, 4)  # a sequence's length comes first
         self._joints_cdr: JointStateCdr | None = None
         self.clock = contract_publisher(node, Clock, '/clock')
         self.joints = contract_publisher(node, JointState, '/joint_states')
@@ -231,15 +231,14 @@ class StateTopics:
         if self._joints_cdr is None or self._joints_cdr.names != tuple(state.joint_names):
             self._joints_cdr = JointStateCdr(tuple(state.joint_names))
         self.joints.publish(self._joints_cdr(stamp_ns, state))
-        t = set_stamp(Time(), stamp_ns)
-        self.imu.publish(imu_message(state, t, self.base_link))
-        twist = twist_message(state, t, self.world_frame)
+        self.imu.publish(imu_cdr(self._imu_header, stamp_ns, state))
+        twist = twist_cdr(self._world_header, stamp_ns, state)
         if self.twist is not None:  # an IK input only with torso_compensation on
             self.twist.publish(twist)
         self.truth_pose.publish(pose)
         self.truth_momentum.publish(momentum)
         self.truth_twist.publish(twist)
-        support = support_messages(state, stamp_ns, self.world_frame)
+        support = support_cdr(self._world_header, self._polygon_header, stamp_ns, state)
         if support is not None:
             self.cop.publish(support[0])
             self.polygon.publish(support[1])
