@@ -222,18 +222,17 @@ def test_analyze_adds_the_other_engine_and_leaves_the_rest_of_the_report_as_it_w
 
 @pytest.mark.graph  # worker processes
 @pytest.mark.slow
-def test_a_case_pool_runs_the_cases_of_this_process_in_order_to_the_bit():
+def test_a_case_pool_runs_the_cases_of_this_process_in_order_to_the_bit(tmp_path, monkeypatch):
     """batch.simulate_cases in two worker processes (a CasePool, used twice: the workers keep
     their settled stances) gives the runs of this process, in the order of the cases, and the
-    workers leave no settle folder behind."""
+    workers' settle folders are gone once the pool is closed."""
     import tempfile
-    from pathlib import Path
 
     from fuzzypi_experiments.batch import CasePool, simulate_cases
 
+    monkeypatch.setattr(tempfile, 'tempdir', str(tmp_path))  # the workers' too: they fork
     cases = [c for c in experiment_cases()[0] if c.name in ('mass_pi', 'no_mass_fuzzy_pi')]
     cases += cases[::-1]  # more runs than workers, each stance twice
-    folders = set(Path(tempfile.gettempdir()).glob('fuzzypi_settled_*'))
     here = list(simulate_cases(cases, 0.4, engine='mujoco'))
     with CasePool(2) as pool:
         for _ in range(2):
@@ -243,6 +242,7 @@ def test_a_case_pool_runs_the_cases_of_this_process_in_order_to_the_bit():
                 for field in ('t', 'desired', 'measured', 'command', 'kp', 'ki', 'momentum'):
                     assert np.array_equal(getattr(a.series, field), getattr(b.series, field))
                 assert np.array_equal(a.plant.positions, b.plant.positions)
-        pybullet = list(simulate_cases(cases[:2], 0.2, pool=pool))  # a file-saving engine
-    assert [r.series.name for r in pybullet] == [c.name for c in cases[:2]]
-    assert set(Path(tempfile.gettempdir()).glob('fuzzypi_settled_*')) == folders
+        pybullet = list(simulate_cases(cases, 0.2, pool=pool))  # an engine that saves files
+        assert [r.series.name for r in pybullet] == [c.name for c in cases]
+        assert list(tmp_path.glob('fuzzypi_settled_*'))  # the workers' stances, kept
+    assert not list(tmp_path.glob('fuzzypi_settled_*'))
