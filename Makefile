@@ -38,7 +38,7 @@ test-fast: setup
 
 # The runs' Table 2 also goes to docs/results/experiment.md and README.md's headline block.
 demo: setup
-	@bash scripts/run_experiment.sh --docs docs/results --readme README.md
+	@bash scripts/run_experiment.sh --docs docs/results --readme README.md --parity measure
 
 bench: setup
 	@$(ENV) && python scripts/bench.py --docs docs/results
@@ -64,7 +64,7 @@ study-mujoco: setup
 	    --out docs/results/study_engines.md
 
 # The same cases on both physics engines, each figure as measured (docs/reproducibility.md):
-# results/engine_parity.json and the generated page docs/results/engine_parity.md (~2 min).
+# results/engine_parity.json and the generated page docs/results/engine_parity.md (~25 s; make demo measures it too).
 parity: setup
 	@$(ENV) && scripts/run_node.sh fuzzypi_experiments engine_parity --out results/engine_parity.json --docs docs/results
 

@@ -51,11 +51,11 @@ def test_a_pipe_in_a_name_does_not_split_its_cell():
     assert row.count(' | ') == 8 and 'peak \\|x\\|' in row
 
 
-def test_the_demo_report_shows_the_parity_page_with_its_own_stamp(tmp_path):
-    """make demo's report does not measure the parity again: analyze reads make parity's JSON
-    page (read_parity) and the report's section shows its figures as the page does, with the
-    page's stamp, and says how to make it where there is none; a page of another kind is
-    refused, naming the file."""
+def test_the_report_shows_the_parity_table_and_where_it_came_from(tmp_path):
+    """The report's parity section: from make parity's JSON page (analyze --parity FILE,
+    read_parity), its figures as the page shows them with the page's stamp; measured by the
+    analysis (--parity measure, make demo's), said so; how to make it where there is none; a page
+    of another kind refused, naming the file."""
     import json
     from dataclasses import asdict
 
@@ -75,6 +75,9 @@ def test_the_demo_report_shows_the_parity_page_with_its_own_stamp(tmp_path):
     assert STAMP.line('make parity') + ', not by this run' in section
     assert 'Goals met: 1 of 2.' in section
     assert section.endswith('\n'.join(markdown(figures)))  # the page's own table, row for row
+    measured = parity.markdown({'source': 'measure', 'figures': as_json(figures)})
+    assert 'Measured by this analysis' in measured and 'not by this run' not in measured
+    assert measured.endswith('\n'.join(markdown(figures)))
     assert read_parity(tmp_path / 'none.json') is None
     assert 'No engine parity table yet: `make parity`' in parity.markdown(None)
     path.write_text(json.dumps({'rows': []}))

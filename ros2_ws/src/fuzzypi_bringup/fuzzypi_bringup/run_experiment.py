@@ -21,7 +21,7 @@ after config/ik.yaml: a family with ``ik_parameters`` has its section there), to
 always graph runs recorded to bags.
 
     run_experiment [--only <run>]... [--no-estimator] [--estimated-as-graph]
-        [--no-tuned] [--tuned-as-graph]
+        [--no-tuned] [--tuned-as-graph] [--parity FILE|measure|none]
         [--no-analysis] [--jobs N]
         [--experiment config/experiment.yaml] [--bags bags] [--results results] [--duration S]
         [--docs DIR [--readme README.md]] [--view [--view-port PORT]] [--realtime [--load N]]
@@ -428,6 +428,12 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument(
         '--no-analysis', dest='analysis', action='store_false', help='record only, no analyze'
     )
+    parser.add_argument(
+        '--parity',
+        metavar='FILE|measure|none',
+        help="the report's engine parity table, passed to analyze (default: analyze's, make "
+        "parity's page where it is there; make demo: measure, ~25 s)",
+    )
     parser.add_argument('--experiment', type=Path, default=root / 'config' / 'experiment.yaml')
     parser.add_argument('--bags', type=Path, default=root / 'bags', help='where the bags go')
     parser.add_argument('--results', type=Path, default=root / 'results', help='analysis output')
@@ -645,6 +651,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         command += ['--tuned-runs', tuned_runs]
         command += ['--duration', str(experiment.duration)]  # the graph runs' own
         command += ['--jobs', str(args.jobs)] if args.jobs else []  # of its in-process runs
+        command += ['--parity', args.parity] if args.parity else []
         command += ['--docs', str(args.docs)] if args.docs else []
         command += ['--readme', str(args.readme)] if args.readme else []
         command += ['--bags-engine', args.engine] if args.engine else []  # what recorded them

@@ -43,6 +43,8 @@ from fuzzypi_sim.config import ENGINES
 from fuzzypi_sim.settle_cache import SettleCache
 
 from fuzzypi_experiments.batch import CasePool, collector_paused, default_engine, simulate_cases
+from fuzzypi_experiments.engine_parity import measure as measure_parity
+from fuzzypi_experiments.engine_parity import write_pages as write_parity_pages
 from fuzzypi_experiments.engine_tables import deviations, engine_table, parse_engines
 from fuzzypi_experiments.estimator_accuracy import load_comparison
 from fuzzypi_experiments.experiment import (
@@ -56,6 +58,7 @@ from fuzzypi_experiments.experiment import (
 from fuzzypi_experiments.figures import write_figures
 from fuzzypi_experiments.paper_metrics import estimate_table, mean_abs_deviation, table2
 from fuzzypi_experiments.params import resolve_path
+from fuzzypi_experiments.parity_figures import as_json
 from fuzzypi_experiments.report import write_report
 from fuzzypi_experiments.results_pages import (
     ResultsPageError,
@@ -70,6 +73,7 @@ STUDY_SUMMARY = 'study_default.json'  # in the docs folder: the default study's 
 # --estimated-runs, --tuned-runs: where table2.json's estimate, tuned and compensated sections
 # come from (their `source`)
 BATCH, BAGS, NONE = 'batch', 'bags', 'none'
+MEASURE = 'measure'  # --parity: the engine parity table measured by the analysis itself
 RUN_SOURCES = (BATCH, BAGS, NONE)
 
 
@@ -149,7 +153,7 @@ def analyse(
     duration: float | None = None,
     progress: Callable[[str, float, float], None] | None = None,
     jobs: int = 1,
-    parity: Path | None = None,
+    parity: Path | str | None = None,
 ) -> dict:
     """Read the experiment's bags; write table2.json, the figures and report.md into ``out``.
 
@@ -159,8 +163,10 @@ def analyse(
     ``tuned_runs`` ``batch`` runs them in process for ``duration`` s (None: the experiment
     file's) on the bags' engine (``progress``, ``log``: told how they go), ``bags`` reads their
     bags where they are there, ``none`` runs none; ``jobs``: the worker processes of the
-    in-process runs (``batch.simulate_cases``). ``parity``: ``make parity``'s JSON page, shown
-    in the report (table2.json's ``engine_parity``; None where there is no such file).
+    in-process runs (``batch.simulate_cases``). ``parity``: the report's engine parity table
+    (table2.json's ``engine_parity``): ``MEASURE`` measures it here (``engine_parity``'s cases,
+    and with ``docs`` its page there too), a path shows that page of ``make parity`` where it is
+    there, None: none.
     ``docs``: also write the results pages there; ``readme`` (with ``docs``): rewrite its
     generated headline from them. ``other_engines``: the experiment's cases and the tuned ones
     whose bags are there run again on each, in process (``engine_tables``), into table2.json's
@@ -241,7 +247,13 @@ def analyse(
                 )
                 for engine in other_engines
             }
-    table['engine_parity'] = read_parity(parity) if parity is not None else None
+    if parity == MEASURE:
+        figures = measure_parity(log=log or (lambda _: None))
+        table['engine_parity'] = {'source': MEASURE, 'figures': as_json(figures)}
+        if docs is not None:
+            write_parity_pages(figures, docs)
+    else:
+        table['engine_parity'] = None if parity is None else read_parity(Path(parity))
     out.mkdir(parents=True, exist_ok=True)
     (out / 'table2.json').write_text(json.dumps(table, indent=2, sort_keys=True) + '\n')
     figures = write_figures(runs, conditions, controllers, out, metric_start)
@@ -280,7 +292,14 @@ def read_parity(path: Path) -> dict | None:
     root = resolve_path('.')
     shown = path.relative_to(root) if path.is_relative_to(root) else path
     made = Stamp.from_dict(stamp).line('make parity')
-    return {'file': str(shown), 'figures': figures, 'stamp': stamp, 'made': made}
+    return {'source': str(shown), 'figures': figures, 'stamp': stamp, 'made': made}
+
+
+def parity_source(text: str) -> Path | str | None:
+    """``--parity``: ``MEASURE``, ``none`` (None) or the path of a page."""
+    if text == MEASURE:
+        return MEASURE
+    return None if text == NONE else resolve_path(text)
 
 
 def in_process_jobs(asked: int | None, experiment_file: Path) -> int:
@@ -358,9 +377,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         '--parity',
         default='docs/results/engine_parity.json',
-        metavar='FILE',
-        help="make parity's JSON page, shown in the report where it is there (default: "
-        '%(default)s)',
+        metavar='FILE|measure|none',
+        help="the report's engine parity table: make parity's JSON page where it is there "
+        "(default: %(default)s), 'measure' (engine_parity's cases run here, ~25 s; with --docs "
+        "its page written there too) or 'none'",
     )
     parser.add_argument(
         '--jobs',
@@ -392,7 +412,7 @@ def main(argv: list[str] | None = None) -> int:
                 duration=args.duration,
                 progress=_progress,
                 jobs=in_process_jobs(args.jobs, resolve_path(args.experiment)),
-                parity=resolve_path(args.parity),
+                parity=parity_source(args.parity),
             )
     except (AnalysisError, ResultsPageError, OSError) as exc:
         print(f'analyze: error: {exc}', file=sys.stderr)

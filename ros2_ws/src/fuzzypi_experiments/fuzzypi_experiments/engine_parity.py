@@ -269,14 +269,19 @@ def main(argv: list[str] | None = None) -> int:
     print('\n'.join(markdown(figures)))
     print(f'engine_parity: wrote {out}')
     if args.docs is not None:
-        docs = args.docs.resolve()
-        docs.mkdir(parents=True, exist_ok=True)
-        stamp = make_stamp(resolve_path('.'))
-        (docs / 'engine_parity.md').write_text(page(figures, stamp))
-        data = {'figures': clean, 'stamp': asdict(stamp)}
-        (docs / 'engine_parity.json').write_text(json.dumps(data, indent=1) + '\n')
-        print(f'engine_parity: wrote {docs / "engine_parity.md"} and engine_parity.json')
+        written = write_pages(figures, args.docs.resolve())
+        print(f'engine_parity: wrote {written} and engine_parity.json')
     return 0
+
+
+def write_pages(figures: list[Figure], docs: Path) -> Path:
+    """``docs/engine_parity.md`` and ``.json`` (the figures and the stamp): the page."""
+    docs.mkdir(parents=True, exist_ok=True)
+    stamp = make_stamp(resolve_path('.'))
+    (docs / 'engine_parity.md').write_text(page(figures, stamp))
+    data = {'figures': as_json(figures), 'stamp': asdict(stamp)}
+    (docs / 'engine_parity.json').write_text(json.dumps(data, indent=1) + '\n')
+    return docs / 'engine_parity.md'
 
 
 if __name__ == '__main__':

@@ -1,7 +1,7 @@
 """Engine parity: the humanoid's figures on PyBullet beside MuJoCo's (table2.json's
-``engine_parity``: the page ``make parity`` wrote and its stamp's line, ``made``; none: a line
-saying how to make it). ``make demo`` shows it and does not measure it again: those cases take
-minutes."""
+``engine_parity``): measured by the analysis itself (``source`` ``measure``, what ``make demo``
+does), or read from the page ``make parity`` wrote (``source``: that file; ``made``: its stamp's
+line); none: a line saying how to make it."""
 
 from __future__ import annotations
 
@@ -26,13 +26,19 @@ def markdown(parity: Mapping[str, Any] | None) -> str:
     figures = figures_from_json(parity['figures'])
     goals = [f for f in figures if f.goal]
     met = sum(1 for f in goals if f.met)
+    if parity.get('source') == 'measure':
+        made = "Measured by this analysis (`engine_parity`'s cases, as `make parity` runs them)"
+    else:
+        made = (
+            f'{parity["made"]}, not by this run (`make parity` measures them again), read from '
+            f'`{parity["source"]}`'
+        )
     return lines(
         HEADING,
         '',
-        f'{parity["made"]}, not by this run (`make parity` measures them again), '
-        f'read from `{parity["file"]}`: the same cases from the same parameters on both '
-        'engines. Goals where the issue set them: static figures within 2 mm and 5 %, arm '
-        f'tracking within 1 %; the dynamic figures as they are. Goals met: {met} of {len(goals)}.',
+        f'{made}: the same cases from the same parameters on both engines. Goals where the '
+        'issue set them: static figures within 2 mm and 5 %, arm tracking within 1 %; the '
+        f'dynamic figures as they are. Goals met: {met} of {len(goals)}.',
         '',
         parity_table(figures),
     )
