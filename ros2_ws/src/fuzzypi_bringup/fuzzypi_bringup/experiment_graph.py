@@ -141,8 +141,8 @@ def graph_nodes(run: Run, experiment: Experiment) -> list[tuple[str, str, str, l
     controller += ['--params-file', 'config/fuzzy_pi.yaml']
     for file in run.case.params_files:  # a tuned run: the study's file, as it is
         controller += ['--params-file', file]
-    for key, value in run.case.controller_parameters:
-        controller += ['-p', f'fuzzy_pi_node:{key}:={value}']
+    for name, setting in run.case.controller_parameters:
+        controller += ['-p', f'fuzzy_pi_node:{name}:={setting}']
     sim = ['--ros-args', '--params-file', 'config/robot.yaml', '--params-file', 'config/sim.yaml']
     sim += ['-p', f'sim_node:payload_mass:={run.case.payload_mass}']
     sim += ['-p', f'sim_node:stop_after:={experiment.duration}']
