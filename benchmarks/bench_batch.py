@@ -80,11 +80,11 @@ def run() -> list[BenchResult]:
             cold.append(_batch_rate(case, None))
             bare.append(_bare_rate(world))
             warm.append(_batch_rate(case, cache))
+        split = _split(case, cache)  # a warm run too: the stance restored, not settled
 
     def median(samples, i):
         return statistics.median(s[i] for s in samples)
 
-    split = _split(case)
     where = (
         f'per control step, CPU: stepping {split["stepping"]:.0f} us, plant Python '
         f'{split["plant"]:.0f} us, control step {split["control"]:.0f} us, runner '
@@ -127,10 +127,11 @@ def run() -> list[BenchResult]:
     ]
 
 
-def _split(case) -> dict[str, float]:
-    """Where the CPU time of one warm run goes: per control step [us] (stepping, the plant's
-    Python, the control step, the runner's loop) and per run [ms] (building: parameters, the
-    cores and the world with its settled stance restored; the series at the end)."""
+def _split(case, cache: SettleCache) -> dict[str, float]:
+    """Where the CPU time of one warm run (``cache`` holds its stance) goes: per control step
+    [us] (stepping, the plant's Python, the control step, the runner's loop) and per run [ms]
+    (building: parameters, the cores and the world with its settled stance restored; the series
+    at the end)."""
     spent = {'stepping': 0.0, 'world': 0.0, 'control': 0.0, 'build': 0.0, 'series': 0.0}
 
     def timed(key, f):
@@ -159,7 +160,7 @@ def _split(case) -> dict[str, float]:
         for obj, name, key in originals:
             setattr(obj, name, timed(key, getattr(obj, name)))
         t0 = time.thread_time()
-        run = batch.simulate_case(case, DURATION)
+        run = batch.simulate_case(case, DURATION, settle_cache=cache)
         total = time.thread_time() - t0
     finally:
         for obj, name, f in saved:
