@@ -234,22 +234,17 @@ def test_the_tuned_and_estimated_runs_come_from_the_batch_with_the_numbers_of_gr
     assert report.replace('\n\n' + BATCH_NOTE, '') == (graph / 'report.md').read_text()
 
 
-def test_an_in_process_run_asked_for_by_name_needs_its_as_graph_option(tmp_path):
+@pytest.mark.parametrize(
+    ('run', 'option'),
+    [('mass_tuned_pi', '--tuned-as-graph'), ('mass_pi_estimated', '--estimated-as-graph')],
+)
+def test_an_in_process_run_asked_for_by_name_needs_its_as_graph_option(tmp_path, run, option):
     result = subprocess.run(
-        [str(ROOT / 'scripts/run_experiment.sh'), '--only', 'mass_tuned_pi', '--no-analysis'],
+        [str(ROOT / 'scripts/run_experiment.sh'), '--only', run, '--no-analysis'],
         capture_output=True,
         text=True,
         timeout=120,
         cwd=tmp_path,
     )
     assert result.returncode == 2, result.stdout + result.stderr
-    assert 'made in process by the analysis unless --tuned-as-graph' in result.stderr
-    result = subprocess.run(
-        [str(ROOT / 'scripts/run_experiment.sh'), '--only', 'mass_pi_estimated', '--no-analysis'],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=tmp_path,
-    )
-    assert result.returncode == 2, result.stdout + result.stderr
-    assert 'made in process by the analysis unless --estimated-as-graph' in result.stderr
+    assert f'made in process by the analysis unless {option}' in result.stderr

@@ -25,7 +25,7 @@ no bag; ``bags`` reads the bags of ``run_experiment --tuned-as-graph`` where the
 the same of the runs on the estimated torso state (``estimator``: sim_node ``torso_state:
 estimator``, estimator_node between it and the controllers): ``batch`` (the default) runs them
 here with estimator_node's core in the loop, the graph run's numbers bit for bit
-(tests/test_estimator_node.py); ``bags`` reads ``run_experiment --estimated-as-graph``'s bags.
+(tests/test_experiment.py); ``bags`` reads ``run_experiment --estimated-as-graph``'s bags.
 ``--duration``: the sim s of those in-process runs (default: the experiment file's;
 ``run_experiment --duration`` passes its own).
 """
@@ -58,7 +58,7 @@ from fuzzypi_experiments.experiment import (
 from fuzzypi_experiments.figures import write_figures
 from fuzzypi_experiments.paper_metrics import estimate_table, mean_abs_deviation, table2
 from fuzzypi_experiments.params import resolve_path
-from fuzzypi_experiments.parity_figures import as_json
+from fuzzypi_experiments.parity_figures import MEASURED, as_json
 from fuzzypi_experiments.report import write_report
 from fuzzypi_experiments.results_pages import (
     ResultsPageError,
@@ -73,7 +73,6 @@ STUDY_SUMMARY = 'study_default.json'  # in the docs folder: the default study's 
 # --estimated-runs, --tuned-runs: where table2.json's estimate, tuned and compensated sections
 # come from (their `source`)
 BATCH, BAGS, NONE = 'batch', 'bags', 'none'
-MEASURE = 'measure'  # --parity: the engine parity table measured by the analysis itself
 RUN_SOURCES = (BATCH, BAGS, NONE)
 
 
@@ -164,7 +163,7 @@ def analyse(
     file's) on the bags' engine (``progress``, ``log``: told how they go), ``bags`` reads their
     bags where they are there, ``none`` runs none; ``jobs``: the worker processes of the
     in-process runs (``batch.simulate_cases``). ``parity``: the report's engine parity table
-    (table2.json's ``engine_parity``): ``MEASURE`` measures it here (``engine_parity``'s cases,
+    (table2.json's ``engine_parity``): ``MEASURED`` measures it here (``engine_parity``'s cases,
     and with ``docs`` its page there too), a path shows that page of ``make parity`` where it is
     there, None: none.
     ``docs``: also write the results pages there; ``readme`` (with ``docs``): rewrite its
@@ -247,9 +246,9 @@ def analyse(
                 )
                 for engine in other_engines
             }
-    if parity == MEASURE:
+    if parity == MEASURED:
         figures = measure_parity(log=log or (lambda _: None))
-        table['engine_parity'] = {'source': MEASURE, 'figures': as_json(figures)}
+        table['engine_parity'] = {'source': MEASURED, 'figures': as_json(figures)}
         if docs is not None:
             write_parity_pages(figures, docs)
     else:
@@ -296,9 +295,9 @@ def read_parity(path: Path) -> dict | None:
 
 
 def parity_source(text: str) -> Path | str | None:
-    """``--parity``: ``MEASURE``, ``none`` (None) or the path of a page."""
-    if text == MEASURE:
-        return MEASURE
+    """``--parity``: ``MEASURED``, ``none`` (None) or the path of a page."""
+    if text == MEASURED:
+        return MEASURED
     return None if text == NONE else resolve_path(text)
 
 

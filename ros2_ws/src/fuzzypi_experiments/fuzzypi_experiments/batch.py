@@ -133,6 +133,7 @@ def simulate(
     if estimator is not None:
         estimate = estimator_step(estimator, read_urdf(robot_parameters(estimator)))
     twist_estimated = ik.get('torso_twist_topic') == ESTIMATED_TWIST
+    compensating = control.ik.compensation is not None
     steps: list[tuple] = []
     torso: list[tuple] = []  # (truth, estimate) of a run on the estimate
     with closing(humanoid_world(config, settle_cache)) as world:
@@ -143,7 +144,6 @@ def simulate(
         step = 0
         while True:
             stamp_ns = step * period_ns
-            compensating = control.ik.compensation is not None
             if estimate is None:  # the floats the messages carry (tolist: the same values)
                 pose = (state.torso_position.tolist(), state.torso_orientation.tolist())
                 h = state.angular_momentum.tolist()
@@ -155,8 +155,10 @@ def simulate(
                 h = e.angular_momentum.tolist()
                 twist = None  # ik_node's torso_twist_topic: the estimate's, or the sim's truth
                 if compensating:
-                    chosen = (e.velocity, e.angular_velocity) if twist_estimated else None
-                    twist = tuple(v.tolist() for v in (chosen or state.torso_twist))
+                    seen = (e.velocity, e.angular_velocity)
+                    if not twist_estimated:
+                        seen = state.torso_twist
+                    twist = tuple(v.tolist() for v in seen)
                 torso.append((state, e))
             result = control.step(
                 stamp_ns, state.joint_names, state.positions.tolist(), *pose, h, twist
@@ -189,7 +191,7 @@ def _estimate(estimate: EstimatorStep, stamp_ns: int, state) -> Estimate:
         state.imu_angular_velocity.tolist(),
     )
     if e is None:  # both halves of the stamp are in: an estimate or a RejectedInputError
-        raise AssertionError(f'estimator: no estimate at {stamp_ns} ns')
+        raise RuntimeError(f'estimator: no estimate at {stamp_ns} ns')
     return e
 
 
@@ -199,9 +201,9 @@ def _comparison(torso: list[tuple]) -> TorsoComparison:
         np.array([s.torso_position for s in truth]),
         np.array([s.torso_orientation for s in truth]),
         np.array([s.angular_momentum for s in truth]),
-        np.array([[float(v) for v in e.position] for e in estimate]),
-        np.array([[float(v) for v in e.orientation] for e in estimate]),
-        np.array([[float(v) for v in e.angular_momentum] for e in estimate]),
+        np.array([e.position for e in estimate]),
+        np.array([e.orientation for e in estimate]),
+        np.array([e.angular_momentum for e in estimate]),
     )
 
 

@@ -11,6 +11,8 @@ from typing import Any
 
 from fuzzypi_experiments.runs import AnalysisError
 
+MEASURED = 'measure'  # table2.json's engine_parity.source, analyze --parity: measured by it
+
 
 @dataclass(frozen=True)
 class Figure:

@@ -184,7 +184,6 @@ class StateTopics:
     too; with ``torso_state: estimator`` those three are ``estimator_node``'s."""
 
     def __init__(self, node: Node, torso_state: str, world_frame: str, base_link: str) -> None:
-        self.world_frame, self.base_link = world_frame, base_link
         self._world_header = StampedCdr(world_frame, 8)  # Pose, Vector3, Twist, PointStamped
         self._imu_header = StampedCdr(base_link, 8)
         self._polygon_header = StampedCdr(world_frame, 4)  # a sequence's length comes first

@@ -8,8 +8,8 @@ One module per section, each a function from typed values to Markdown, in the re
 - ``fair_baseline``: the study-tuned PI and Fuzzy-PI, and the conclusion their counts give;
 - ``engines``: Table 2 and the fair baseline on every engine, where table2.json has
   ``other_engines`` (none: no section);
-- ``parity``: the humanoid's figures on both engines, from ``make parity``'s page
-  (table2.json's ``engine_parity``);
+- ``parity``: the humanoid's figures on both engines, measured by the analysis or read from
+  ``make parity``'s page (table2.json's ``engine_parity``);
 - ``compensation``: the runs with the torso's motion cancelled at the hand;
 - ``run_table``: each run's length, saturation and disturbance peaks;
 - ``method``: how the numbers were obtained;

@@ -8,7 +8,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from fuzzypi_experiments.parity_figures import figures_from_json
+from fuzzypi_experiments.parity_figures import MEASURED, figures_from_json
 from fuzzypi_experiments.parity_figures import markdown as parity_table
 from fuzzypi_experiments.report.common import lines
 
@@ -26,7 +26,7 @@ def markdown(parity: Mapping[str, Any] | None) -> str:
     figures = figures_from_json(parity['figures'])
     goals = [f for f in figures if f.goal]
     met = sum(1 for f in goals if f.met)
-    if parity.get('source') == 'measure':
+    if parity.get('source') == MEASURED:
         made = "Measured by this analysis (`engine_parity`'s cases, as `make parity` runs them)"
     else:
         made = (
