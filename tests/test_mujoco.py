@@ -103,6 +103,38 @@ def test_same_config_and_commands_give_bit_identical_states(engine):
     assert not same(first, other)  # the comparison sees a difference
 
 
+def test_the_compiled_mujoco_loop_is_the_python_loop_bit_for_bit():
+    """fuzzypi_native.MujocoPlant against MujocoWorld's Python loop (compiled=False), its oracle:
+    a pick-up and a push inside control periods, noise, delay; every field of every state."""
+    cfg = config(
+        'mujoco',
+        payload_mass=3.0,
+        payload_pickup_time=0.103,  # inside a control period: the compiled loop splits there
+        push_force=80.0,
+        push_start=0.051,
+        push_duration=0.1,
+        encoder_noise=1e-4,
+        gyro_noise=0.002,
+        accel_noise=0.01,
+        transport_delay=2,
+    )
+    cmds = commands(80, 5) * 3  # fast enough to shift the feet's contacts
+    with SettleCache() as cache:
+        runs = {}
+        for compiled in (True, False):
+            with MujocoWorld(cfg, cache, compiled=compiled) as w:
+                runs[compiled] = run(w, cmds)
+                assert (w._core is not None) is compiled
+    assert same(runs[True], runs[False])
+    for a, b in zip(runs[True], runs[False], strict=True):
+        assert np.array_equal(a.true_positions, b.true_positions)
+        assert a.fallen == b.fallen
+    assert all(len(s.support_polygon) >= 4 for s in runs[True])  # the feet are down
+    with MujocoWorld(cfg, compiled=True) as w:
+        other = run(w, commands(80, 6) * 3)
+    assert not same(runs[True], other)  # the comparison sees a difference
+
+
 @pytest.mark.parametrize('engine', ENGINES)
 def test_commands_are_clamped_to_the_urdf_velocity_limits_and_torques_to_effort(engine):
     sign = np.where(np.arange(7) % 2, 1.0, -1.0)

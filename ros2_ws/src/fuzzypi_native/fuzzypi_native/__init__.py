@@ -14,7 +14,11 @@
   momentum_about`` and ``fuzzypi_sim.balance.convex_hull``; ``joint_state_columns``,
   ``link_state_columns``, ``square_block`` and ``rotation_from_quaternion``: PyBullet's answers
   (tuples of floats) as the arrays ``fuzzypi_sim.world`` reads them into, the same doubles
-  (``rotation_from_quaternion``: PyBullet's ``getMatrixFromQuaternion``).
+  (``rotation_from_quaternion``: PyBullet's ``getMatrixFromQuaternion``);
+* ``MujocoPlant``: the MuJoCo plant's physics steps under those servos and its read-out of a
+  control step, the twin of ``fuzzypi_sim.mujoco_world.MujocoWorld``'s Python loop (its
+  ``compiled=False``). It calls the libmujoco that ``import mujoco`` loaded, of the release its
+  headers came from.
 
 Use them through ``fuzzypi_control`` (``IKSolver``, ``IKStep``, ``EndEffectorController``) and
 ``fuzzypi_sim``, which keep the Python/numpy version of each as the tests' oracle. Built and
@@ -24,6 +28,7 @@ installed by ``make setup`` (scripts/setup.sh).
 from fuzzypi_native._native import (
     ControllerCore,
     IKCore,
+    MujocoPlant,
     ServoCore,
     convex_hull,
     joint_state_columns,
@@ -40,6 +45,7 @@ from fuzzypi_native._native import (
 __all__ = [
     'ControllerCore',
     'IKCore',
+    'MujocoPlant',
     'ServoCore',
     'convex_hull',
     'joint_state_columns',

@@ -12,6 +12,7 @@
 
 #include "controller_core.hpp"
 #include "ik_core.hpp"
+#include "mujoco_core.hpp"
 #include "plant_core.hpp"
 #include "trig.hpp"
 
@@ -374,6 +375,68 @@ NB_MODULE(_native, m) {
           })
       .def_prop_ro("damping_eff", [](const fuzzypi::ServoCore& self) -> nb::object {
         return nb::cast(array(self.damping_eff().data(), self.n(), self.n()));
+      });
+
+  // fuzzypi_sim.mujoco_world's loop (MujocoWorld with compiled=True); model and data are the
+  // `mujoco` package's MjModel and MjData, which the plant keeps alive.
+  nb::class_<fuzzypi::MujocoPlant>(m, "MujocoPlant")
+      .def("__init__",
+           [](fuzzypi::MujocoPlant* self, nb::handle model, nb::handle data,
+              fuzzypi::ServoCore& servo, std::vector<int> qpos, std::vector<int> dof,
+              std::vector<int> mass_block, int torso, int ee, int root,
+              std::vector<int> upper_body, std::vector<int> feet, std::vector<double> soles,
+              int floor, double foot_contact_force) {
+             auto address = [](nb::handle h) {
+               return reinterpret_cast<void*>(nb::cast<uintptr_t>(h.attr("_address")));
+             };
+             fuzzypi::MujocoTables t;
+             t.qpos = std::move(qpos);
+             t.dof = std::move(dof);
+             t.mass_block = std::move(mass_block);
+             t.torso = torso;
+             t.ee = ee;
+             t.root = root;
+             t.upper_body = std::move(upper_body);
+             t.feet = std::move(feet);
+             t.soles = std::move(soles);
+             t.floor = floor;
+             t.foot_contact_force = foot_contact_force;
+             new (self) fuzzypi::MujocoPlant(static_cast<const mjModel*>(address(model)),
+                                             static_cast<mjData*>(address(data)), &servo,
+                                             std::move(t));
+           },
+           nb::arg("model"), nb::arg("data"), nb::arg("servo"), nb::arg("qpos"), nb::arg("dof"),
+           nb::arg("mass_block"), nb::arg("torso"), nb::arg("ee"), nb::arg("root"),
+           nb::arg("upper_body"), nb::arg("feet"), nb::arg("soles"), nb::arg("floor"),
+           nb::arg("foot_contact_force"), nb::keep_alive<1, 2>(), nb::keep_alive<1, 3>(),
+           nb::keep_alive<1, 4>())
+      .def("update_damping", &fuzzypi::MujocoPlant::update_damping)
+      .def("set_push",
+           [](fuzzypi::MujocoPlant& self, long first, long last, In force) {
+             need(force, 3, "force");
+             self.set_push(first, last, force.data());
+           })
+      // physics_steps(cmd, first, last, q, qd, tau): steps first..last-1; q, qd, tau filled
+      .def("physics_steps",
+           [](fuzzypi::MujocoPlant& self, In cmd, long first, long last, Mut q, Mut qd,
+              Mut tau) {
+             const size_t n = size_t(self.n());
+             need(cmd, size_t(self.n_arm()), "cmd");
+             shaped(q, n, "q");
+             shaped(qd, n, "qd");
+             shaped(tau, n, "tau");
+             self.physics_steps(cmd.data(), first, last, q.data(), qd.data(), tau.data());
+           })
+      // (v as 3 floats, w, origin, quaternion xyzw, rotation 3x3, momentum, end effector,
+      //  centre of pressure, foot forces, support polygon (K, 2)) after mj_forward
+      .def("forward_read_out", [](fuzzypi::MujocoPlant& self) {
+        fuzzypi::MujocoReadOut o;
+        self.forward_read_out(o);
+        return nb::make_tuple(floats(o.v, 3), array(o.w, 3), array(o.origin, 3),
+                              array(o.quat, 4), array(o.r, 3, 3), array(o.momentum, 3),
+                              array(o.ee, 3), array(o.cop, 3),
+                              array(o.forces.data(), o.forces.size()),
+                              array(o.polygon.data(), o.polygon.size() / 2, 2));
       });
 
   m.def("momentum_about", [](In point, In mass, In inertia, In com, In rot, In v, In w) {

@@ -35,6 +35,11 @@ bandwidth and torque and the lower body's compliance (scaled gains), pushes (``x
 the torso's centre of mass), the payload picked up (``body_mass``, ``body_inertia``, then
 ``mj_setConst``).
 
+Compiled: the physics steps of a control period and the read-out run in
+``fuzzypi_native.MujocoPlant`` (MuJoCo's C functions on the same ``MjModel`` and ``MjData``, the
+same servo object), the twin of this module's Python loop, which ``compiled=False`` runs and the
+tests hold it to, bit for bit. The settle stays in Python (once per stance, then cached).
+
 Settle cache: the settled stance is ``mj_getState(mjSTATE_INTEGRATION)`` with the servos'
 integrators, in the same :class:`~fuzzypi_sim.settle_cache.SettleCache` under a key that names
 the engine; restored with ``mj_setState``. Determinism: a fresh model and data per reset, a fixed
@@ -51,7 +56,7 @@ import fuzzypi_native
 import mujoco
 import numpy as np
 
-from fuzzypi_sim.balance import centre_of_pressure, support_polygon
+from fuzzypi_sim.balance import FOOT_CONTACT_FORCE, centre_of_pressure, support_polygon
 from fuzzypi_sim.config import GRAVITY, WorldConfig
 from fuzzypi_sim.errors import ModelError
 from fuzzypi_sim.model import (
@@ -125,8 +130,11 @@ def mujoco_spec(cfg: WorldConfig, urdf_text: str) -> mujoco.MjSpec:
 class MujocoWorld:
     """The simulated humanoid on MuJoCo; see the module docstring."""
 
-    def __init__(self, config: WorldConfig, settle_cache: SettleCache | None = None) -> None:
+    def __init__(
+        self, config: WorldConfig, settle_cache: SettleCache | None = None, compiled: bool = True
+    ) -> None:
         self.config = config
+        self.compiled = compiled
         self._own_cache = settle_cache is None
         self._settle_cache = SettleCache() if settle_cache is None else settle_cache
         self._text = model_urdf_text(config)
@@ -177,7 +185,8 @@ class MujocoWorld:
         self._arm, self._q0 = t.arm, t.q0
         self.body_of = {name: b for b, name in enumerate(names)}  # link name -> body id
         joints = [m.joint(name) for name in t.joint_names]
-        self._qpos = index_of(np.array([int(j.qposadr[0]) for j in joints]))
+        qpos = np.array([int(j.qposadr[0]) for j in joints])
+        self._qpos = index_of(qpos)
         dofs = np.array([int(j.dofadr[0]) for j in joints])
         self._dof = index_of(dofs)
         for dof, torque in zip(dofs, t.friction, strict=True):
@@ -215,6 +224,26 @@ class MujocoWorld:
         self.model = m
         self.data = mujoco.MjData(m)
         self._contact_force = np.zeros(6)
+        self._core = None
+        if self.compiled:
+            self._core = fuzzypi_native.MujocoPlant(
+                m,
+                self.data,
+                self._servo,
+                qpos=qpos.tolist(),
+                dof=dofs.tolist(),
+                mass_block=dofs[t.implicit].tolist(),
+                torso=self.torso_body,
+                ee=self.ee_body,
+                root=self._root,
+                upper_body=self._upper_body.tolist(),
+                feet=self._feet,
+                soles=[x for sole in self._soles for corner in sole for x in corner],
+                floor=self._floor,
+                foot_contact_force=FOOT_CONTACT_FORCE,
+            )
+            if self._push[0] >= 0:
+                self._core.set_push(*self._push, self._push_force)
 
     @staticmethod
     def _sole_corners(m: mujoco.MjModel, body: int) -> list[tuple[float, float, float]]:
@@ -284,7 +313,10 @@ class MujocoWorld:
         this posture, from the inertia the read-out's ``mj_forward`` left); :meth:`step` does it
         if nobody did."""
         if not self._damping_ready:
-            self._update_damping()
+            if self._core is None:
+                self._update_damping()
+            else:
+                self._core.update_damping()
             self._damping_ready = True
 
     def _update_damping(self) -> None:
@@ -307,19 +339,36 @@ class MujocoWorld:
         self._v_prev = self._v
         self.prepare_step()
         n = self.config.physics_steps
-        push = self.data.xfrc_applied[self.torso_body]
-        for i in range(self._step * n, (self._step + 1) * n):
-            if i == self._push[0]:
-                push[:3] = self._push_force
-            elif i == self._push[1]:
-                push[:3] = 0.0
-            if i == self._pickup:
-                self._pick_up()
-            self._physics_step(cmd)
+        first, last = self._step * n, (self._step + 1) * n
+        if self._core is None:
+            push = self.data.xfrc_applied[self.torso_body]
+            for i in range(first, last):
+                if i == self._push[0]:
+                    push[:3] = self._push_force
+                elif i == self._push[1]:
+                    push[:3] = 0.0
+                if i == self._pickup:
+                    self._pick_up()
+                self._physics_step(cmd)
+            mujoco.mj_forward(self.model, self.data)
+        else:
+            self._compiled_steps(cmd, first, last)
         self._step += 1
-        mujoco.mj_forward(self.model, self.data)
         self._state = self._measure()
         return self._state
+
+    def _compiled_steps(self, cmd: np.ndarray, first: int, last: int) -> None:
+        """Physics steps ``first`` to ``last - 1`` in the compiled loop; the payload is picked up
+        between two of them (the push is the loop's own)."""
+        core, n = self._core, self._n_movable
+        q, qd, tau = np.empty(n), np.empty(n), np.empty(n)
+        if first <= self._pickup < last:
+            core.physics_steps(cmd, first, self._pickup, q, qd, tau)
+            self._pick_up()
+            first = self._pickup
+        core.physics_steps(cmd, first, last, q, qd, tau)
+        self._q, self._qd, self._tau = q, qd, tau
+        self._damping_ready = False
 
     def _pick_up(self) -> None:
         """The payload gets its mass and inertia (a solid sphere, as in the model)."""
@@ -351,6 +400,8 @@ class MujocoWorld:
 
     def _measure(self) -> WorldState:
         """Read the physics out once per step; the sensors' realism acts here."""
+        if self._core is not None:
+            return self._compiled_measure()
         cfg, m, d = self.config, self.model, self.data
         q = self._q
         self._v, w = self._torso_twist()
@@ -391,6 +442,34 @@ class MujocoWorld:
             support_polygon=support_polygon(poses, self._soles, forces),
             foot_forces=np.array(forces),
             torso_velocity=np.array(self._v),
+            torso_angular_velocity=w,
+        )
+
+    def _compiled_measure(self) -> WorldState:
+        """:meth:`_measure` with the engine's part compiled (mj_forward included)."""
+        cfg, q = self.config, self._q
+        v, w, origin, quat, r, momentum, ee, cop, forces, polygon = self._core.forward_read_out()
+        self._v = v
+        gyro, acc = imu_reading(r, w, v, self._v_prev, cfg, self._noise)
+        return WorldState(
+            step=self._step,
+            time=self._step * cfg.control_period,
+            joint_names=self.joint_names,
+            positions=encoder_reading(q, cfg, self._noise),
+            velocities=self._qd,
+            efforts=self._tau.copy(),
+            torso_position=origin,
+            torso_orientation=quat,
+            imu_angular_velocity=gyro,
+            imu_linear_acceleration=acc,
+            angular_momentum=momentum,
+            fallen=has_fallen(float(origin[2]), float(r[2, 2]), cfg),
+            true_positions=q,
+            ee_position=ee,
+            cop=cop,
+            support_polygon=polygon,
+            foot_forces=forces,
+            torso_velocity=np.array(v),
             torso_angular_velocity=w,
         )
 
