@@ -6,7 +6,9 @@ C library's sin and cos), ``controllers.control_law``, ``kinematics.matrix_from_
 ``control_step.limit_acceleration``; each of the plant's bookkeeping one in fuzzypi_sim:
 ``servo.ServoReference``, ``momentum.momentum_about`` and ``balance.convex_hull``. On
 property-based inputs both must agree within 1e-12 (``close``); the controller, the pose and the
-hull, whose compiled code is the same operations in the same order, to the bit.
+hull, whose compiled code is the same operations in the same order, to the bit. The MuJoCo
+plant's compiled loop (``MujocoPlant``) is held to its Python loop, state by state and to the
+bit, in tests/test_mujoco.py.
 """
 
 from __future__ import annotations
