@@ -226,3 +226,14 @@ def test_the_same_seed_gives_a_bit_identical_batch_run_on_mujoco():
     assert np.array_equal(runs[0].measured, runs[1].measured)
     assert np.array_equal(runs[0].command, runs[1].command)
     assert not np.array_equal(runs[0].measured, runs[2].measured)  # the seed matters
+
+
+def test_the_compiled_mujoco_loop_refuses_inputs_of_the_wrong_shape_by_name():
+    with MujocoWorld(config('mujoco', settle_time=0.004)) as w:
+        n = len(w.joint_names)
+        with pytest.raises(ValueError, match='cmd'):
+            w._core.physics_steps(np.zeros(6), 0, 1, np.empty(n), np.empty(n), np.empty(n))
+        with pytest.raises(ValueError, match='tau'):
+            w._core.physics_steps(np.zeros(7), 0, 1, np.empty(n), np.empty(n), np.empty(n - 1))
+        with pytest.raises(ValueError, match='force'):
+            w._core.set_push(0, 1, np.zeros(2))

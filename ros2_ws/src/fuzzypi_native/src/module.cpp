@@ -410,7 +410,8 @@ NB_MODULE(_native, m) {
            nb::arg("upper_body"), nb::arg("feet"), nb::arg("soles"), nb::arg("floor"),
            nb::arg("foot_contact_force"), nb::keep_alive<1, 2>(), nb::keep_alive<1, 3>(),
            nb::keep_alive<1, 4>())
-      .def("update_damping", &fuzzypi::MujocoPlant::update_damping)
+      .def("update_damping", &fuzzypi::MujocoPlant::update_damping,
+           nb::call_guard<nb::gil_scoped_release>())
       .def("set_push",
            [](fuzzypi::MujocoPlant& self, long first, long last, In force) {
              need(force, 3, "force");
@@ -425,13 +426,17 @@ NB_MODULE(_native, m) {
              shaped(q, n, "q");
              shaped(qd, n, "qd");
              shaped(tau, n, "tau");
+             nb::gil_scoped_release released;  // as the mujoco package's own mj_step
              self.physics_steps(cmd.data(), first, last, q.data(), qd.data(), tau.data());
            })
       // (v as 3 floats, w, origin, quaternion xyzw, rotation 3x3, momentum, end effector,
       //  centre of pressure, foot forces, support polygon (K, 2)) after mj_forward
       .def("forward_read_out", [](fuzzypi::MujocoPlant& self) {
         fuzzypi::MujocoReadOut o;
-        self.forward_read_out(o);
+        {
+          nb::gil_scoped_release released;
+          self.forward_read_out(o);
+        }
         return nb::make_tuple(floats(o.v, 3), array(o.w, 3), array(o.origin, 3),
                               array(o.quat, 4), array(o.r, 3, 3), array(o.momentum, 3),
                               array(o.ee, 3), array(o.cop, 3),
