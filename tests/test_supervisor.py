@@ -372,11 +372,21 @@ def test_graph_runs_at_once_get_domains_no_other_holds(monkeypatch):
         with other_claim:
             assert not set(other) & set(domains)
             assert not any(int(d) in tests for d in other)
-    # a given domain of the runner's own range is not claimed again for the second run
+    # a given domain of the runner's own range is not claimed again for the second run, and is
+    # held: no other runner claims it, nor is given it, meanwhile
     given = {'ROS_DOMAIN_ID': '205'}
     domains, claim = runner.choose_domains(given, own=False, jobs=2, seed=5)
     with claim:
         assert domains[0] == '205' and domains[1] != '205'
+        assert 205 in claim.ids
+        other, other_claim = runner.choose_domains({}, own=True, jobs=1, seed=5)
+        with other_claim:
+            assert other != ['205']
+        with pytest.raises(supervisor.SupervisorError, match='DDS domain 205 is in use'):
+            runner.choose_domains({'ROS_DOMAIN_ID': '205'}, own=False, jobs=1)
+    domains, claim = runner.choose_domains({'ROS_DOMAIN_ID': '205'}, own=False, jobs=1)
+    with claim:  # released with the first claim
+        assert domains == ['205']
     domains, claim = runner.choose_domains({'ROS_DOMAIN_ID': '150'}, own=True, jobs=1)
     with claim:
         assert len(domains) == 1 and int(domains[0]) in runner_range

@@ -118,10 +118,12 @@ from fuzzypi_bringup.experiment_graph import (
     load_experiment,
 )
 from fuzzypi_bringup.supervisor import (
+    DOMAIN_RANGES,
     DomainClaim,
     Graph,
     NodeExitedError,
     SupervisorError,
+    claim_domain,
     claim_domains,
     project_root,
     run_node_script,
@@ -553,13 +555,22 @@ def choose_domains(
     ``ROS_DOMAIN_ID`` for the first unless ``own`` or none is set; the others (all of them with
     ``own``) claimed from the runner's range, each held by a lock until the claim is released or
     the runner ends (:func:`supervisor.claim_domains`), so no other runner takes one of them. A
-    domain the caller gave (e.g. a test run's) is never claimed again. Sets ``env``'s
+    domain the caller gave (e.g. a test run's) is never claimed again; one inside the runner's
+    range is held as well (another runner's graph there: refused, by name). Sets ``env``'s
     ``ROS_DOMAIN_ID`` to the first; loopback unless the caller chose."""
     given = None if own else (env.get('ROS_DOMAIN_ID') or None)
     fixed = [] if given is None else [given]
     exclude = [int(given)] if given is not None and given.isdigit() else []
-    claim = claim_domains('run_experiment', jobs - len(fixed), seed=seed, exclude=exclude)
+    held = DomainClaim([])
+    if exclude and exclude[0] in DOMAIN_RANGES['run_experiment']:
+        held = claim_domain(exclude[0])
+    try:
+        claim = claim_domains('run_experiment', jobs - len(fixed), seed=seed, exclude=exclude)
+    except SupervisorError:
+        held.release()
+        raise
     domains = [*fixed, *map(str, claim.ids)]
+    claim = DomainClaim(held.ids + claim.ids, held.locks + claim.locks)
     env['ROS_DOMAIN_ID'] = domains[0]
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     return domains, claim

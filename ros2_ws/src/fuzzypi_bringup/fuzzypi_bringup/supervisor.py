@@ -123,7 +123,6 @@ def claim_domains(
     the caller has already, e.g. the one it was given)."""
     first = domain_id(caller, seed)  # raises for an unknown caller
     ids = DOMAIN_RANGES[caller]
-    folder = Path(lock_dir if lock_dir is not None else tempfile.gettempdir())
     claim = DomainClaim([])
     for k in range(len(ids)):
         if len(claim.ids) >= count:
@@ -131,14 +130,10 @@ def claim_domains(
         candidate = ids[(ids.index(first) + k) % len(ids)]
         if candidate in exclude:
             continue
-        lock = (folder / DOMAIN_LOCK.format(candidate)).open('w')  # held: closing it releases
-        try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            lock.close()
-            continue
-        claim.ids.append(candidate)
-        claim.locks.append(lock)
+        lock = _domain_lock(candidate, lock_dir)
+        if lock is not None:
+            claim.ids.append(candidate)
+            claim.locks.append(lock)
     if len(claim.ids) < count:
         claim.release()
         raise SupervisorError(
@@ -146,6 +141,31 @@ def claim_domains(
             '(the others are held by graphs running on this machine, or given)'
         )
     return claim
+
+
+def claim_domain(domain: int, lock_dir: str | os.PathLike[str] | None = None) -> DomainClaim:
+    """Hold the one DDS domain ``domain`` as :func:`claim_domains` holds its own (e.g. a domain a
+    caller gave inside a range runners claim from, so that no runner claims it meanwhile); raises
+    ``SupervisorError`` if another holder on this machine has it."""
+    lock = _domain_lock(domain, lock_dir)
+    if lock is None:
+        raise SupervisorError(
+            f'DDS domain {domain} is in use by another graph on this machine (it holds '
+            f'{DOMAIN_LOCK.format(domain)}): give another ROS_DOMAIN_ID, or none'
+        )
+    return DomainClaim([domain], [lock])
+
+
+def _domain_lock(domain: int, lock_dir: str | os.PathLike[str] | None) -> IO[str] | None:
+    """The held lock file of ``domain``, or None if another holder has it."""
+    folder = Path(lock_dir if lock_dir is not None else tempfile.gettempdir())
+    lock = (folder / DOMAIN_LOCK.format(domain)).open('w')  # held: closing it releases
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        lock.close()
+        return None
+    return lock
 
 
 def project_root() -> Path:
