@@ -30,6 +30,18 @@ FIELDS = ('positions', 'velocities', 'efforts', 'torso_position', 'torso_orienta
           'support_polygon', 'foot_forces', 'ee_position', 'torso_velocity')  # fmt: skip
 
 
+# a payload picked up, a push, the sensors' noise, a transport delay
+REALISM = {
+    'payload_mass': 3.0,
+    'push_force': 80.0,
+    'push_duration': 0.1,
+    'encoder_noise': 1e-4,
+    'gyro_noise': 0.002,
+    'accel_noise': 0.01,
+    'transport_delay': 2,
+}
+
+
 def config(engine: str, **kw) -> WorldConfig:
     return WorldConfig(
         engine=engine, urdf_path=URDF, settle_time=kw.pop('settle_time', SETTLE), **kw
@@ -76,18 +88,7 @@ def test_a_bad_engine_or_mujoco_option_is_named():
 
 @pytest.mark.parametrize('engine', ENGINES)
 def test_same_config_and_commands_give_bit_identical_states(engine):
-    cfg = config(
-        engine,
-        payload_mass=3.0,
-        payload_pickup_time=0.1,
-        push_force=80.0,
-        push_start=0.05,
-        push_duration=0.1,
-        encoder_noise=1e-4,
-        gyro_noise=0.002,
-        accel_noise=0.01,
-        transport_delay=2,
-    )
+    cfg = config(engine, payload_pickup_time=0.1, push_start=0.05, **REALISM)
     cmds = commands(60, 3)
     with SettleCache() as cache:
         with humanoid_world(cfg, cache) as w:
@@ -106,18 +107,8 @@ def test_same_config_and_commands_give_bit_identical_states(engine):
 def test_the_compiled_mujoco_loop_is_the_python_loop_bit_for_bit():
     """fuzzypi_native.MujocoPlant against MujocoWorld's Python loop (compiled=False), its oracle:
     a pick-up and a push inside control periods, noise, delay; every field of every state."""
-    cfg = config(
-        'mujoco',
-        payload_mass=3.0,
-        payload_pickup_time=0.103,  # inside a control period: the compiled loop splits there
-        push_force=80.0,
-        push_start=0.051,
-        push_duration=0.1,
-        encoder_noise=1e-4,
-        gyro_noise=0.002,
-        accel_noise=0.01,
-        transport_delay=2,
-    )
+    # the pick-up inside a control period: the compiled loop splits there
+    cfg = config('mujoco', payload_pickup_time=0.103, push_start=0.051, **REALISM)
     cmds = commands(80, 5) * 3  # fast enough to shift the feet's contacts
     with SettleCache() as cache:
         runs = {}

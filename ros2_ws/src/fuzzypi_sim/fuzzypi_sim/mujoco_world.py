@@ -350,7 +350,6 @@ class MujocoWorld:
                 if i == self._pickup:
                     self._pick_up()
                 self._physics_step(cmd)
-            mujoco.mj_forward(self.model, self.data)
         else:
             self._compiled_steps(cmd, first, last)
         self._step += 1
@@ -400,55 +399,9 @@ class MujocoWorld:
 
     def _measure(self) -> WorldState:
         """Read the physics out once per step; the sensors' realism acts here."""
-        if self._core is not None:
-            return self._compiled_measure()
-        cfg, m, d = self.config, self.model, self.data
-        q = self._q
-        self._v, w = self._torso_twist()
-        ub = self._upper_body
-        com = d.xipos[ub]
-        cvel = d.cvel[ub]
-        w_links = cvel[:, :3]
-        v = cvel[:, 3:] + cross(w_links, com - d.subtree_com[self._root])
-        rot = d.ximat[ub].reshape(-1, 3, 3)
-        b = self.torso_body
-        origin = d.xpos[b].copy()
-        momentum = fuzzypi_native.momentum_about(  # momentum.momentum_about's twin
-            origin, m.body_mass[ub], m.body_inertia[ub], com, rot, v, np.ascontiguousarray(w_links)
-        )
-        wxyz = d.xquat[b]
-        quat = np.array([wxyz[1], wxyz[2], wxyz[3], wxyz[0]])
-        r = d.xmat[b].reshape(3, 3).copy()
-        gyro, acc = imu_reading(r, w, self._v, self._v_prev, cfg, self._noise)
-        measured = encoder_reading(q, cfg, self._noise)
-        cop, forces = centre_of_pressure(self._contacts(), self._foot_of, len(self._feet))
-        poses = ((d.xpos[f].tolist(), d.xmat[f].tolist()) for f in self._feet)
-        return WorldState(
-            step=self._step,
-            time=self._step * cfg.control_period,
-            joint_names=self.joint_names,
-            positions=measured,
-            velocities=self._qd,
-            efforts=self._tau.copy(),
-            torso_position=origin,
-            torso_orientation=quat,
-            imu_angular_velocity=gyro,
-            imu_linear_acceleration=acc,
-            angular_momentum=momentum,
-            fallen=has_fallen(float(origin[2]), float(r[2, 2]), cfg),
-            true_positions=q,
-            ee_position=d.xpos[self.ee_body].copy(),
-            cop=cop,
-            support_polygon=support_polygon(poses, self._soles, forces),
-            foot_forces=np.array(forces),
-            torso_velocity=np.array(self._v),
-            torso_angular_velocity=w,
-        )
-
-    def _compiled_measure(self) -> WorldState:
-        """:meth:`_measure` with the engine's part compiled (mj_forward included)."""
         cfg, q = self.config, self._q
-        v, w, origin, quat, r, momentum, ee, cop, forces, polygon = self._core.forward_read_out()
+        read_out = self._read_out if self._core is None else self._core.forward_read_out
+        v, w, origin, quat, r, momentum, ee, cop, forces, polygon = read_out()
         self._v = v
         gyro, acc = imu_reading(r, w, v, self._v_prev, cfg, self._noise)
         return WorldState(
@@ -472,6 +425,39 @@ class MujocoWorld:
             torso_velocity=np.array(v),
             torso_angular_velocity=w,
         )
+
+    def _read_out(self) -> tuple:
+        """mj_forward, then the engine's part of :meth:`_measure` (the Python twin of
+        ``MujocoPlant.forward_read_out``): (torso origin velocity as 3 floats, angular velocity,
+        origin, quaternion xyzw, rotation, momentum, end effector, CoP, foot forces, polygon)."""
+        m, d = self.model, self.data
+        mujoco.mj_forward(m, d)
+        v, w = self._torso_twist()
+        ub = self._upper_body
+        com = d.xipos[ub]
+        cvel = d.cvel[ub]
+        w_links = cvel[:, :3]
+        v_links = cvel[:, 3:] + cross(w_links, com - d.subtree_com[self._root])
+        rot = d.ximat[ub].reshape(-1, 3, 3)
+        b = self.torso_body
+        origin = d.xpos[b].copy()
+        momentum = fuzzypi_native.momentum_about(  # momentum.momentum_about's twin
+            origin,
+            m.body_mass[ub],
+            m.body_inertia[ub],
+            com,
+            rot,
+            v_links,
+            np.ascontiguousarray(w_links),
+        )
+        wxyz = d.xquat[b]
+        quat = np.array([wxyz[1], wxyz[2], wxyz[3], wxyz[0]])
+        r = d.xmat[b].reshape(3, 3).copy()
+        cop, forces = centre_of_pressure(self._contacts(), self._foot_of, len(self._feet))
+        poses = ((d.xpos[f].tolist(), d.xmat[f].tolist()) for f in self._feet)
+        polygon = support_polygon(poses, self._soles, forces)
+        ee = d.xpos[self.ee_body].copy()
+        return v, w, origin, quat, r, momentum, ee, cop, np.array(forces), polygon
 
     def _contacts(self) -> list[tuple[float, list[float], int]]:
         """(normal force [N], world point, robot body id) of every robot-floor contact."""
