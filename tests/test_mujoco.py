@@ -106,16 +106,16 @@ def test_same_config_and_commands_give_bit_identical_states(engine):
 
 def test_the_compiled_mujoco_loop_is_the_python_loop_bit_for_bit():
     """fuzzypi_native.MujocoPlant against MujocoWorld's Python loop (compiled=False), its oracle:
-    a pick-up and a push inside control periods, noise, delay; every field of every state."""
+    the settle, then a pick-up and a push inside control periods, noise, delay; every field of
+    every state."""
     # the pick-up inside a control period: the compiled loop splits there
     cfg = config('mujoco', payload_pickup_time=0.103, push_start=0.051, **REALISM)
     cmds = commands(80, 5) * 3  # fast enough to shift the feet's contacts
-    with SettleCache() as cache:
-        runs = {}
-        for compiled in (True, False):
-            with MujocoWorld(cfg, cache, compiled=compiled) as w:
-                runs[compiled] = run(w, cmds)
-                assert (w._core is not None) is compiled
+    runs = {}
+    for compiled in (True, False):
+        with MujocoWorld(cfg, compiled=compiled) as w:  # each its own cache: each settles
+            runs[compiled] = run(w, cmds)
+            assert (w._core is not None) is compiled
     assert same(runs[True], runs[False])
     for a, b in zip(runs[True], runs[False], strict=True):
         assert np.array_equal(a.true_positions, b.true_positions)

@@ -429,6 +429,16 @@ NB_MODULE(_native, m) {
              nb::gil_scoped_release released;  // as the mujoco package's own mj_step
              self.physics_steps(cmd.data(), first, last, q.data(), qd.data(), tau.data());
            })
+      .def("settle",
+           [](fuzzypi::MujocoPlant& self, long steps, int period, Mut q, Mut qd, Mut tau) {
+             const size_t n = size_t(self.n());
+             if (period < 1) throw std::invalid_argument("period: at least 1 physics step");
+             shaped(q, n, "q");
+             shaped(qd, n, "qd");
+             shaped(tau, n, "tau");
+             nb::gil_scoped_release released;
+             self.settle(steps, period, q.data(), qd.data(), tau.data());
+           })
       // (v as 3 floats, w, origin, quaternion xyzw, rotation 3x3, momentum, end effector,
       //  centre of pressure, foot forces, support polygon (K, 2)) after mj_forward
       .def("forward_read_out", [](fuzzypi::MujocoPlant& self) {

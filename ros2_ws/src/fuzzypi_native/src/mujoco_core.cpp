@@ -93,28 +93,48 @@ void MujocoPlant::set_push(long first, long last, const double force[3]) {
   for (int k = 0; k < 3; ++k) push_force_[k] = force[k];
 }
 
-void MujocoPlant::physics_steps(const double* cmd, long first, long last, double* q, double* qd,
-                                double* tau) {  // step's loop and _physics_step
-  const int n = this->n();
-  double* push = d_->xfrc_applied + 6 * t_.torso;
-  for (int j = 0; j < n; ++j) {  // the joints' last read state: what the data holds
+void MujocoPlant::read_joints() {  // _read_joints
+  for (int j = 0; j < n(); ++j) {
     q_[j] = d_->qpos[t_.qpos[j]];
     qd_[j] = d_->qvel[t_.dof[j]];
   }
+}
+
+void MujocoPlant::physics_step(const double* cmd, double* tau) {  // _physics_step
+  servo_->torque(q_.data(), qd_.data(), cmd, tau);
+  for (int j = 0; j < n(); ++j) d_->qfrc_applied[t_.dof[j]] = tau[j];
+  api_.step(m_, d_);
+  read_joints();
+}
+
+void MujocoPlant::physics_steps(const double* cmd, long first, long last, double* q, double* qd,
+                                double* tau) {  // step's loop
+  double* push = d_->xfrc_applied + 6 * t_.torso;
+  read_joints();  // the joints' last read state: what the data holds
   for (long i = first; i < last; ++i) {
     if (i == push_first_)
       for (int k = 0; k < 3; ++k) push[k] = push_force_[k];
     else if (i == push_last_)
       for (int k = 0; k < 3; ++k) push[k] = 0.0;
-    servo_->torque(q_.data(), qd_.data(), cmd, tau);
-    for (int j = 0; j < n; ++j) d_->qfrc_applied[t_.dof[j]] = tau[j];
-    api_.step(m_, d_);
-    for (int j = 0; j < n; ++j) {
-      q_[j] = d_->qpos[t_.qpos[j]];
-      qd_[j] = d_->qvel[t_.dof[j]];
-    }
+    physics_step(cmd, tau);
   }
-  for (int j = 0; j < n; ++j) {
+  for (int j = 0; j < n(); ++j) {
+    q[j] = q_[j];
+    qd[j] = qd_[j];
+  }
+}
+
+void MujocoPlant::settle(long steps, int period, double* q, double* qd, double* tau) {
+  const std::vector<double> zero(size_t(n_arm()), 0.0);
+  read_joints();
+  for (long i = 0; i < steps; ++i) {
+    if (i % period == 0) {
+      api_.forward(m_, d_);  // the inertia at this posture
+      update_damping();
+    }
+    physics_step(zero.data(), tau);
+  }
+  for (int j = 0; j < n(); ++j) {
     q[j] = q_[j];
     qd[j] = qd_[j];
   }

@@ -58,6 +58,10 @@ class MujocoPlant {
   // last one and its torques.
   void physics_steps(const double* cmd, long first, long last, double* q, double* qd,
                      double* tau);
+  // The settle (MujocoWorld._settle after the placing): `steps` physics steps under a zero arm
+  // command, the damping refreshed (after mj_forward) at the start of every `period` of them; no
+  // push. q, qd, tau as physics_steps leaves them (tau untouched without a step).
+  void settle(long steps, int period, double* q, double* qd, double* tau);
   // mj_forward, then the control step's read-out.
   void forward_read_out(MujocoReadOut& out);
   int n() const { return int(t_.qpos.size()); }
@@ -72,6 +76,8 @@ class MujocoPlant {
   MujocoTables t_;
   long push_first_ = -1, push_last_ = -1;
   double push_force_[3] = {0, 0, 0};
+  void read_joints();
+  void physics_step(const double* cmd, double* tau);
   std::vector<double> q_, qd_, full_m_, m_u_, com_, rot_, v_, w_, mass_, inertia_, corners_;
 };
 

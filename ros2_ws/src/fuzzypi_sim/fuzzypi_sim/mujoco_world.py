@@ -38,7 +38,7 @@ the torso's centre of mass), the payload picked up (``body_mass``, ``body_inerti
 Compiled: the physics steps of a control period and the read-out run in
 ``fuzzypi_native.MujocoPlant`` (MuJoCo's C functions on the same ``MjModel`` and ``MjData``, the
 same servo object), the twin of this module's Python loop, which ``compiled=False`` runs and the
-tests hold it to, bit for bit. The settle stays in Python (once per stance, then cached).
+tests hold it to, bit for bit; the settle too.
 
 Settle cache: the settled stance is ``mj_getState(mjSTATE_INTEGRATION)`` with the servos'
 integrators, in the same :class:`~fuzzypi_sim.settle_cache.SettleCache` under a key that names
@@ -274,12 +274,16 @@ class MujocoWorld:
         self._tau = np.zeros(self._n_movable)
         self._place_on_ground()
         self._read_joints()
-        zero = np.zeros(len(self._arm))
-        for i in range(round(cfg.settle_time / cfg.physics_step)):
-            if i % cfg.physics_steps == 0:
-                mujoco.mj_forward(self.model, self.data)  # the inertia at this posture
-                self._update_damping()
-            self._physics_step(zero)
+        steps = round(cfg.settle_time / cfg.physics_step)
+        if self._core is not None:
+            self._core.settle(steps, cfg.physics_steps, self._q, self._qd, self._tau)
+        else:
+            zero = np.zeros(len(self._arm))
+            for i in range(steps):
+                if i % cfg.physics_steps == 0:
+                    mujoco.mj_forward(self.model, self.data)  # the inertia at this posture
+                    self._update_damping()
+                self._physics_step(zero)
         state = np.empty(mujoco.mj_stateSize(self.model, STATE))
         mujoco.mj_getState(self.model, self.data, state, STATE)
         self._settle_cache.put(self._settle_key, state, self._servo.integral, self._tau)
