@@ -13,6 +13,7 @@ from fuzzypi_sim.driver_core import DriverCore, DriverParams
 from fuzzypi_sim.errors import SimConfigError
 from fuzzypi_sim.kinematic import KinematicArm, KinematicConfig
 from fuzzypi_sim.tick_timing import TICK_FIELDS, TickTiming, rank_percentile
+from test_sim_driver_core import params as driver_params
 
 MS = 1_000_000
 # The realtime configuration's limits (config/realtime.yaml)
@@ -153,19 +154,9 @@ class Out:
 
 
 def params(**overrides) -> DriverParams:
-    values = {
-        'mode': 'realtime',
-        'control_period': 0.004,
-        'lockstep_resend_timeout': 2.0,
-        'command_timeout': 0.1,
-        'stop_after': 0.0,
-        'world_frame': 'world',
-        'base_link': 'torso',
-        'arm_joints': ARM_JOINTS,
-        'acceleration_limits': ACCELERATION,
-        'jerk_limits': JERK,
-    }
-    return DriverParams(**{**values, **overrides})
+    """test_sim_driver_core's parameters, realtime, with config/realtime.yaml's limits."""
+    realtime = {'mode': 'realtime', 'acceleration_limits': ACCELERATION, 'jerk_limits': JERK}
+    return driver_params(**{**realtime, **overrides})
 
 
 def arm_velocities(arm: KinematicArm) -> np.ndarray:
