@@ -1,7 +1,7 @@
 # The robust study on MuJoCo: the same families, replicates, budget, sampler seeds, training and
 # test scenarios, noise seeds and comparisons as config/studies/robust.yaml, every run on the
-# MuJoCo plant (about 3.5x quicker per simulated second than PyBullet's, so the study fits one
-# sitting of two cores: docs/studies.md). Results in results/study/robust_mujoco/.
+# MuJoCo plant (4-4.5x quicker per simulated second than PyBullet's, so the study fits one
+# sitting of two cores: 68 min here, docs/studies.md). Results in results/study/robust_mujoco/.
 extends: config/studies/robust.yaml
 name: robust_mujoco
 description: >
