@@ -48,7 +48,7 @@ from fuzzypi_experiments.batch import simulate_scenario as scenario_run
 from fuzzypi_experiments.experiment import experiment_cases
 from fuzzypi_experiments.paper_metrics import mean_abs_deviation
 from fuzzypi_experiments.params import node_parameters, resolve_path
-from fuzzypi_experiments.parity_figures import Figure, as_json, markdown
+from fuzzypi_experiments.parity_figures import Figure, as_json, goals_sentence, markdown
 from fuzzypi_experiments.push_response import push_deviation
 from fuzzypi_experiments.results_pages import Stamp, make_stamp
 from fuzzypi_experiments.scenario import load_scenario
@@ -234,8 +234,6 @@ def measure(log: Callable[[str], None] = print) -> list[Figure]:
 
 
 def page(figures: list[Figure], stamp: Stamp) -> str:
-    goals = [f for f in figures if f.goal]
-    met = sum(1 for f in goals if f.met)
     return '\n'.join(
         [
             '# Engine parity: the humanoid on PyBullet and on MuJoCo',
@@ -243,9 +241,7 @@ def page(figures: list[Figure], stamp: Stamp) -> str:
             stamp.line('engine_parity') + '.',
             '',
             'The same cases from the same parameters on both engines (`engine_parity`; what each '
-            'case is: `fuzzypi_experiments.engine_parity`). Goals where the issue set them: '
-            'static figures within 2 mm and 5 %, arm tracking within 1 %; the dynamic figures '
-            f'as they are, never tuned per controller. Goals met: {met} of {len(goals)}.',
+            f'case is: `fuzzypi_experiments.engine_parity`). {goals_sentence(figures)}',
             '',
             *markdown(figures),
             '',

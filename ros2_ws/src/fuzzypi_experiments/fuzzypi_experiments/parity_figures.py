@@ -87,6 +87,17 @@ def figures_from_json(rows: list[Mapping[str, Any]]) -> list[Figure]:
         ) from exc
 
 
+def goals_sentence(figures: list[Figure]) -> str:
+    """What the goals are and how many the ``figures`` meet: the page's and the report's words."""
+    goals = [f for f in figures if f.goal]
+    met = sum(1 for f in goals if f.met)
+    return (
+        'Goals where the issue set them: static figures within 2 mm and 5 %, arm tracking within '
+        '1 %; the dynamic figures as they are, never tuned per controller. '
+        f'Goals met: {met} of {len(goals)}.'
+    )
+
+
 def as_json(figures: list[Figure]) -> list[dict[str, Any]]:
     """The figures as JSON values (a relative difference to a zero is null)."""
     rows = []

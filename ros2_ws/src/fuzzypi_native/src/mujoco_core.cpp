@@ -100,6 +100,13 @@ void MujocoPlant::read_joints() {  // _read_joints
   }
 }
 
+void MujocoPlant::joints_to(double* q, double* qd) const {
+  for (int j = 0; j < n(); ++j) {
+    q[j] = q_[j];
+    qd[j] = qd_[j];
+  }
+}
+
 void MujocoPlant::physics_step(const double* cmd, double* tau) {  // _physics_step
   servo_->torque(q_.data(), qd_.data(), cmd, tau);
   for (int j = 0; j < n(); ++j) d_->qfrc_applied[t_.dof[j]] = tau[j];
@@ -118,10 +125,7 @@ void MujocoPlant::physics_steps(const double* cmd, long first, long last, double
       for (int k = 0; k < 3; ++k) push[k] = 0.0;
     physics_step(cmd, tau);
   }
-  for (int j = 0; j < n(); ++j) {
-    q[j] = q_[j];
-    qd[j] = qd_[j];
-  }
+  joints_to(q, qd);
 }
 
 void MujocoPlant::settle(long steps, int period, double* q, double* qd, double* tau) {
@@ -134,10 +138,7 @@ void MujocoPlant::settle(long steps, int period, double* q, double* qd, double* 
     }
     physics_step(zero.data(), tau);
   }
-  for (int j = 0; j < n(); ++j) {
-    q[j] = q_[j];
-    qd[j] = qd_[j];
-  }
+  joints_to(q, qd);
 }
 
 void MujocoPlant::forward_read_out(MujocoReadOut& out) {

@@ -77,6 +77,7 @@ class MujocoPlant {
   long push_first_ = -1, push_last_ = -1;
   double push_force_[3] = {0, 0, 0};
   void read_joints();
+  void joints_to(double* q, double* qd) const;  // the last read joints, out
   void physics_step(const double* cmd, double* tau);
   std::vector<double> q_, qd_, full_m_, m_u_, com_, rot_, v_, w_, mass_, inertia_, corners_;
 };

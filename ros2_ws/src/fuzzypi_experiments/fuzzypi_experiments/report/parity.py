@@ -8,7 +8,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from fuzzypi_experiments.parity_figures import MEASURED, figures_from_json
+from fuzzypi_experiments.parity_figures import MEASURED, figures_from_json, goals_sentence
 from fuzzypi_experiments.parity_figures import markdown as parity_table
 from fuzzypi_experiments.report.common import lines
 
@@ -24,8 +24,6 @@ def markdown(parity: Mapping[str, Any] | None) -> str:
             '`docs/results/engine_parity.json`, which the next analysis shows here.',
         )
     figures = figures_from_json(parity['figures'])
-    goals = [f for f in figures if f.goal]
-    met = sum(1 for f in goals if f.met)
     if parity.get('source') == MEASURED:
         made = "Measured by this analysis (`engine_parity`'s cases, as `make parity` runs them)"
     else:
@@ -36,9 +34,8 @@ def markdown(parity: Mapping[str, Any] | None) -> str:
     return lines(
         HEADING,
         '',
-        f'{made}: the same cases from the same parameters on both engines. Goals where the '
-        'issue set them: static figures within 2 mm and 5 %, arm tracking within 1 %; the '
-        f'dynamic figures as they are. Goals met: {met} of {len(goals)}.',
+        f'{made}: the same cases from the same parameters on both engines. '
+        f'{goals_sentence(figures)}',
         '',
         parity_table(figures),
     )
