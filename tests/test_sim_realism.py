@@ -242,6 +242,29 @@ def test_a_payload_picked_up_mid_run_weighs_from_then_on():
     assert lean == pytest.approx(loaded.torso_pitch, abs=math.radians(0.1))
 
 
+def test_a_picked_up_payload_is_in_the_servos_inertia():
+    """PyBullet's calculateMassMatrix keeps the masses of its first call: the world adds the
+    payload picked up since, so its servos see what a world loaded with it sees."""
+    import pybullet as pb
+
+    with world(payload_mass=5.0, payload_pickup_time=0.1) as w:
+        run(w, commands(20, seed=3))  # 0.08 s: not yet
+        before = w.upper_body_inertia()
+        states = run(w, commands(30, seed=4))  # to 0.2 s
+        after = w.upper_body_inertia()
+        base = pb.getBasePositionAndOrientation(w.body, physicsClientId=w.client)
+        q, qd = states[-1].true_positions, states[-1].velocities
+        with HumanoidWorld(WorldConfig(urdf_path=URDF, payload_mass=5.0)) as loaded:
+            c = loaded.client
+            for j, qj, vj in zip(loaded._movable, q, qd, strict=True):
+                pb.resetJointState(loaded.body, j, qj, vj, physicsClientId=c)
+            pb.resetBasePositionAndOrientation(loaded.body, *base, physicsClientId=c)
+            loaded._read_joints()
+            want = loaded.upper_body_inertia()
+    assert np.abs(after - before).max() > 0.1 * np.abs(want).max()  # it weighs on the joints
+    np.testing.assert_allclose(after, want, rtol=0.0, atol=1e-6 * np.abs(want).max())
+
+
 def test_balance_read_out_standing():
     with HumanoidWorld(WorldConfig(urdf_path=URDF, payload_mass=5.0)) as w:
         s = w.state()

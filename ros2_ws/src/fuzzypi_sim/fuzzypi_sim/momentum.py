@@ -41,6 +41,21 @@ def momentum_about(
     return (spin + orbit).sum(axis=0)
 
 
+def body_joint_inertia(
+    mass: float,
+    inertia: np.ndarray,
+    com: np.ndarray,
+    axes: np.ndarray,
+    points: np.ndarray,
+) -> np.ndarray:
+    """The joint-space inertia (k, k) [kg m^2] one rigid body adds to the k revolute joints that
+    carry it, from its kinetic energy: with ``axes`` (k, 3) the joints' world unit axes,
+    ``points`` (k, 3) a point on each, ``com`` its centre of mass and ``inertia`` (3, 3) about it
+    in world axes, ``M_ab = m (u_a x (c - p_a)) . (u_b x (c - p_b)) + u_a^T I u_b``."""
+    linear = cross(axes, np.asarray(com) - points)
+    return mass * linear @ linear.T + axes @ inertia @ axes.T
+
+
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``np.cross`` of 3-vectors (last axis), bit for bit, without its per-call overhead."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]

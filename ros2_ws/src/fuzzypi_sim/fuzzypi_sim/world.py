@@ -36,10 +36,11 @@ API (what ``sim_node`` and the in-process batch runner both drive)::
   The damping terms of the waist and both arms (``kv``, ``kd``) are discretised implicitly
   (backward Euler), as a discrete-time servo designed for its plant is: they act as
   ``D_eff = D (M_u + dt D)^-1 M_u``, with ``M_u`` the upper-body block of PyBullet's joint-space
-  mass matrix (refreshed every control period) and ``D`` the diagonal of gains. On heavy joints
-  this is the nominal gain; on the light wrists it caps the loop bandwidth near 1/dt instead of
-  letting an explicit 1 ms step chatter. The legs keep explicit damping (their feet are on the
-  ground, which the mass matrix does not know).
+  mass matrix (refreshed every control period; a payload picked up since the first refresh is
+  added to it, :meth:`HumanoidWorld.upper_body_inertia`) and ``D`` the diagonal of gains. On
+  heavy joints this is the nominal gain; on the light wrists it caps the loop bandwidth near 1/dt
+  instead of letting an explicit 1 ms step chatter. The legs keep explicit damping (their feet
+  are on the ground, which the mass matrix does not know).
 
   Commands beyond a joint's velocity limit are clamped; wrong length or non-finite values raise
   :class:`~fuzzypi_sim.errors.CommandError` (drivers check commands with
@@ -107,9 +108,9 @@ from fuzzypi_sim.balance import centre_of_pressure, support_polygon
 from fuzzypi_sim.bullet import PhysicsClient, joint_infos, link_bodies
 from fuzzypi_sim.config import WorldConfig
 from fuzzypi_sim.errors import ModelError
-from fuzzypi_sim.model import DelayedCommand, joint_tables, model_urdf_text
+from fuzzypi_sim.model import PICKUP_MASS_BEFORE, DelayedCommand, joint_tables, model_urdf_text
 from fuzzypi_sim.model import block_of as _block
-from fuzzypi_sim.momentum import momentum_about
+from fuzzypi_sim.momentum import body_joint_inertia, momentum_about
 from fuzzypi_sim.sensors import encoder_reading, has_fallen, imu_reading, noise_streams
 from fuzzypi_sim.servo import joint_servos
 from fuzzypi_sim.settle_cache import SettleCache
@@ -184,7 +185,8 @@ class HumanoidWorld(PhysicsClient):
             physicsClientId=c,
         )
         base_name = pb.getBodyInfo(self.body, physicsClientId=c)[0].decode()
-        self.joints = t = joint_tables(joint_infos(self.body, c), base_name, cfg)
+        infos = joint_infos(self.body, c)
+        self.joints = t = joint_tables(infos, base_name, cfg)
         self.link_index = t.link_index
         self.joint_names = t.joint_names
         self.lower, self.upper = t.lower, t.upper
@@ -229,10 +231,24 @@ class HumanoidWorld(PhysicsClient):
             self._push = (first, first + round(cfg.push_duration / cfg.physics_step))
             d = np.array(cfg.push_direction)
             self._push_force = (cfg.push_force * d / np.linalg.norm(d)).tolist()
-        self._pickup = -1
+        self._pickup, self._picked_up = -1, False
         if cfg.payload_pickup_time > 0:
             self._pickup = round(cfg.payload_pickup_time / cfg.physics_step)
             self._payload = self.link_index['payload']
+            carrying = set()  # the payload's ancestors: the joints that carry it
+            link = infos[self._payload].parent
+            while link != -1:
+                carrying.add(link)
+                link = infos[link].parent
+            rows = [i for i, j in enumerate(self._implicit) if self._movable[j] in carrying]
+            self._carriers = [self._movable[self._implicit[i]] for i in rows]
+            self._carrier_axes = [
+                np.array(pb.getJointInfo(self.body, j, physicsClientId=c)[13])
+                for j in self._carriers
+            ]
+            self._carriers_block = np.ix_(rows, rows)
+            added = cfg.payload_mass - PICKUP_MASS_BEFORE  # the tree keeps the load-time mass
+            self._pickup_increment = (added, 2.0 * added * cfg.payload_radius**2 / 5.0)
 
     def _sole_corners(self, foot: int) -> np.ndarray:
         """The 4 corners of a foot's sole (its collision box's lowest face) in its CoM frame."""
@@ -281,15 +297,38 @@ class HumanoidWorld(PhysicsClient):
 
     def _update_damping(self) -> None:
         """The servos' implicit upper-body damping at this posture (:mod:`fuzzypi_sim.servo`)."""
+        self._servo.set_mass_block(self.upper_body_inertia())
+
+    def upper_body_inertia(self) -> np.ndarray:
+        """``M_u``: the implicit joints' block of the joint-space mass matrix at the joints'
+        last read positions [kg m^2], the payload's mass included once it is picked up."""
         m = pb.calculateMassMatrix(self.body, self._q.tolist(), physicsClientId=self._client)
         rows, cols = self._mass_block
         n = len(self._implicit)
         if isinstance(rows, slice):  # only the block becomes an array: m[rows][cols] in rows
             m_u = np.empty((n, n))
             fuzzypi_native.square_block(m, rows.start, m_u)
-            self._servo.set_mass_block(m_u)
         else:
-            self._servo.set_mass_block(np.ascontiguousarray(np.array(m)[rows, cols]))
+            m_u = np.ascontiguousarray(np.array(m)[rows, cols])
+        if self._picked_up:
+            m_u[self._carriers_block] += self._picked_up_inertia()
+        return m_u
+
+    def _picked_up_inertia(self) -> np.ndarray:
+        """What the picked-up payload adds to the inertia of the implicit joints that carry it.
+        calculateMassMatrix keeps the masses of the inverse-dynamics tree PyBullet builds at its
+        first call, so it never sees ``changeDynamics``: without this the servos' damping would
+        act as if the payload were still as good as massless."""
+        c = self._client
+        frames = pb.getLinkStates(
+            self.body, [self._payload, *self._carriers], computeForwardKinematics=1,
+            physicsClientId=c,
+        )  # fmt: skip
+        rot = [np.array(pb.getMatrixFromQuaternion(s[5])).reshape(3, 3) for s in frames[1:]]
+        axes = np.array([r @ a for r, a in zip(rot, self._carrier_axes, strict=True)])
+        points = np.array([s[4] for s in frames[1:]])
+        mass, inertia = self._pickup_increment
+        return body_joint_inertia(mass, inertia * np.eye(3), frames[0][0], axes, points)
 
     def _physics_step(self, q_dot_cmd: np.ndarray) -> None:
         """One physics step under the servos' torques (module docstring) at the joints' last
@@ -345,6 +384,7 @@ class HumanoidWorld(PhysicsClient):
         i = self._upper_body.index(self._payload)
         self._ub_mass[i] = cfg.payload_mass
         self._ub_inertia[i] = inertia
+        self._picked_up = True
 
     # ---- read-out -----------------------------------------------------------------------------
     def _torso_kinematics(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
