@@ -42,6 +42,7 @@ def test_every_case_names_each_figure_once_with_its_unit():
     assert len(names) == len(set(names))
     assert {case for case, _ in names} >= {
         'standing, no payload', 'arm velocity step, then stop', 'push_reach_5kg (Fuzzy-PI)',
+        'pickup_5kg (PI)',
     }  # fmt: skip
     assert all(unit for _, _, spec in CASES for unit, _, _ in spec.values())
 

@@ -18,7 +18,10 @@ only ``engine`` differs), in process, with the very plants and the control step 
   peak and RMS upper-body momentum H_y, Table 2's deviation;
 * config/scenarios/push_reach_5kg.yaml (Fuzzy-PI): the hand's push-caused displacement, its
   distance to the same run without the push, peak and RMS over 2 s from the push
-  (:func:`fuzzypi_experiments.push_response.push_deviation`).
+  (:func:`fuzzypi_experiments.push_response.push_deviation`);
+* config/scenarios/pickup_5kg.yaml (PI): the 5 kg tool picked up in the reach's pause, over the
+  scenario's metric window from the pick-up on: the RMS tracking error, the RMS joint jerk of
+  the commands (the servos' damping meets the new inertia) and the peak torso pitch.
 
 The table gives each figure on both engines, their difference (and ratio, where one is a
 fraction) and, where the issue set one, the goal: static figures within 2 mm and 5 %, arm
@@ -43,7 +46,7 @@ import numpy as np
 from fuzzypi_sim.config import ENGINES, WorldConfig
 from fuzzypi_sim.plants import humanoid_world
 
-from fuzzypi_experiments.batch import NODE_FILES, collector_paused, simulate_case
+from fuzzypi_experiments.batch import NODE_FILES, collector_paused, metrics_row, simulate_case
 from fuzzypi_experiments.batch import simulate_scenario as scenario_run
 from fuzzypi_experiments.experiment import experiment_cases
 from fuzzypi_experiments.paper_metrics import mean_abs_deviation
@@ -61,6 +64,8 @@ REACH_CASE = 'mass_fuzzy_pi'
 PUSH_SCENARIO = 'config/scenarios/push_reach_5kg.yaml'
 PUSH_CONTROLLER = 'fuzzy_pi'
 PUSH_WINDOW = 2.0  # [s] from the push's start
+PICKUP_SCENARIO = 'config/scenarios/pickup_5kg.yaml'
+PICKUP_CONTROLLER = 'pi'
 STAND_WINDOW = 2.0  # [s] of standing with the arm still after the settle, averaged
 STATIC_MM, STATIC_RATIO, TRACKING_RATIO = 2.0, 0.05, 0.01  # the issue's goals
 
@@ -156,6 +161,23 @@ def push(engine: str) -> dict[str, float]:
     }
 
 
+def pickup(engine: str) -> dict[str, float]:
+    scenario = load_scenario(resolve_path(PICKUP_SCENARIO))
+    params = experiment_cases()[1]['controllers'][PICKUP_CONTROLLER]
+    run = scenario_run(scenario, PICKUP_CONTROLLER, params, engine=engine)
+    metrics = metrics_row(run, scenario.metric_window)
+    x, z, jerk, pitch = (
+        float(metrics[k])  # type: ignore[arg-type]  # the row's numbers
+        for k in ('err_x_rms', 'err_z_rms', 'rms_joint_jerk', 'peak_pitch_deg')
+    )
+    return {
+        'RMS error X': 1e3 * x,
+        'RMS error Z': 1e3 * z,
+        'RMS joint jerk of the commands': jerk,
+        'peak torso pitch': pitch,
+    }
+
+
 # (case, function of the engine, {figure: (unit, goal, limit)})
 CASES: list[tuple[str, Callable[[str], Mapping[str, float]], dict[str, tuple[str, str, float]]]] = [
     (
@@ -214,6 +236,16 @@ CASES: list[tuple[str, Callable[[str], Mapping[str, float]], dict[str, tuple[str
         {
             'hand displacement, peak': ('mm', '', 0.0),
             'hand displacement, RMS': ('mm', '', 0.0),
+        },
+    ),
+    (
+        'pickup_5kg (PI)',
+        pickup,
+        {
+            'RMS error X': ('mm', '', 0.0),
+            'RMS error Z': ('mm', '', 0.0),
+            'RMS joint jerk of the commands': ('rad/s^3', '', 0.0),
+            'peak torso pitch': ('deg', '', 0.0),
         },
     ),
 ]
