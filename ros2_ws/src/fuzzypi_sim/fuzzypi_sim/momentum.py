@@ -15,6 +15,9 @@ the torso" whose Y (pitch) component feeds the Fuzzy-PI law (eq. 15, e_h,y).
 (:func:`fuzzypi_sim.bullet.link_bodies`, :mod:`fuzzypi_sim.mujoco_world`). The kinematic mock
 plant computes the same quantity with Pinocchio
 (:meth:`fuzzypi_sim.kinematic.KinematicArm.upper_body_momentum`).
+
+:func:`body_joint_inertia` is the other rigid-body sum a plant needs: the joint-space inertia
+one body adds to the joints that carry it (the PyBullet plant's payload once picked up).
 """
 
 from __future__ import annotations
