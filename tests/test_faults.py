@@ -47,6 +47,11 @@ class Listener(BackgroundNode):
         return all(self.node.count_publishers(t) >= 1 for t in topics)
 
 
+def stamp_s(message) -> float:
+    """A message's header stamp [s]."""
+    return message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+
+
 def accelerations(commands, sequence) -> np.ndarray:
     """What the listener's commands prove about the acceleration [rad/s^2], one row per command:
     its change from the command before it over the control periods between them, by sequence
@@ -221,12 +226,9 @@ def test_a_restarted_controller_takes_over_without_a_jump_beyond_the_acceleratio
     # only: the listener may match the new publisher after that one (seen under load).
     restarted = [
         s for s in listener.states
-        if s.header.stamp.sec + s.header.stamp.nanosec * 1e-9 - s.trajectory_time > 0.5
+        if stamp_s(s) - s.trajectory_time > 0.5
     ]  # fmt: skip
-    assert restarted, [
-        (s.header.stamp.sec + s.header.stamp.nanosec * 1e-9, s.trajectory_time)
-        for s in listener.states[::40]
-    ]
+    assert restarted, [(stamp_s(s), s.trajectory_time) for s in listener.states[::40]]
 
 
 def test_a_killed_ik_node_in_realtime_stops_the_arm_and_a_new_one_takes_over_smoothly():
@@ -268,8 +270,10 @@ def test_a_killed_ik_node_in_realtime_stops_the_arm_and_a_new_one_takes_over_smo
                 first.stop()
             killed_at = len(listener.commands)
             wait_until(lambda: 'watchdog: no valid command' in sim.output(), 30.0, 'the watchdog')
-            seen = len(joints)
-            wait_until(lambda: len(joints) > seen + 50, 30.0, 'states after the watchdog')
+            # 1 s of sim time after the newest state in when the watchdog's line was: a loaded
+            # listener's newest state may still be older than the watchdog, so not a count.
+            tripped = stamp_s(joints[-1])
+            wait_until(lambda: stamp_s(joints[-1]) >= tripped + 1.0, 30.0, 'the arm after it')
             arm = [joints[-1].name.index(j) for j in ('r_shoulder_pitch', 'r_elbow_pitch')]
             resting = max(abs(joints[-1].velocity[i]) for i in arm)
             # The dead node's last commands may still be on their way to a loaded listener:
