@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import re
 import tempfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -302,11 +301,12 @@ def test_the_settle_cache_continues_bit_identically():
         assert np.array_equal(stacked(settled, field), stacked(restored, field)), field
 
 
-def test_a_world_without_a_cache_keeps_its_own_and_removes_it_on_close():
-    before = set(Path(tempfile.gettempdir()).glob('fuzzypi_settled_*'))
+def test_a_world_without_a_cache_keeps_its_own_and_removes_it_on_close(tmp_path, monkeypatch):
+    # A temporary folder of this test's own: the other pytest worker's worlds make theirs too.
+    monkeypatch.setattr(tempfile, 'tempdir', str(tmp_path))
     with world() as w:
         w.reset()  # restored from the world's own cache
-        mine = set(Path(tempfile.gettempdir()).glob('fuzzypi_settled_*')) - before
+        mine = list(tmp_path.glob('fuzzypi_settled_*'))
         assert len(mine) == 1
     assert not any(p.exists() for p in mine)
 
