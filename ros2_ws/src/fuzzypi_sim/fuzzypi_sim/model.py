@@ -32,6 +32,11 @@ PACKAGE = 'fuzzypi_sim'
 PICKUP_MASS_BEFORE = 1e-6  # [kg] a payload before it is picked up (1 mg: no effect measured)
 
 
+def sphere_inertia(mass: float, radius: float) -> float:
+    """The principal moment of inertia of a solid sphere, the payload's shape [kg m^2]."""
+    return 2.0 * mass * radius**2 / 5.0
+
+
 class ModelConfig(Protocol):
     """The fields of a plant's config that say which model to load (WorldConfig has them all)."""
 
@@ -56,7 +61,7 @@ def with_payload(
     root = ET.fromstring(urdf_text)
     if not any(link.get('name') == parent for link in root.iter('link')):
         raise ModelError(f'payload parent link {parent!r} is not in the URDF')
-    inertia = 2.0 * mass * radius * radius / 5.0
+    inertia = sphere_inertia(mass, radius)
     xyz = ' '.join(f'{v:.9g}' for v in offset)
     link = ET.SubElement(root, 'link', name='payload')
     inertial = ET.SubElement(link, 'inertial')

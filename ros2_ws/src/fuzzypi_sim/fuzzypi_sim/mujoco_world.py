@@ -65,6 +65,7 @@ from fuzzypi_sim.model import (
     index_of,
     joint_tables,
     model_urdf_text,
+    sphere_inertia,
     urdf_joint_infos,
 )
 from fuzzypi_sim.momentum import cross
@@ -377,7 +378,7 @@ class MujocoWorld:
         """The payload gets its mass and inertia (a solid sphere, as in the model)."""
         cfg, m = self.config, self.model
         m.body_mass[self._payload] = cfg.payload_mass
-        m.body_inertia[self._payload] = 2.0 * cfg.payload_mass * cfg.payload_radius**2 / 5.0
+        m.body_inertia[self._payload] = sphere_inertia(cfg.payload_mass, cfg.payload_radius)
         # mj_setConst works on the data at the model's reference posture: keep the state apart
         state = np.empty(mujoco.mj_stateSize(m, STATE))
         mujoco.mj_getState(m, self.data, state, STATE)

@@ -108,7 +108,13 @@ from fuzzypi_sim.balance import centre_of_pressure, support_polygon
 from fuzzypi_sim.bullet import PhysicsClient, joint_infos, link_bodies
 from fuzzypi_sim.config import WorldConfig
 from fuzzypi_sim.errors import ModelError
-from fuzzypi_sim.model import PICKUP_MASS_BEFORE, DelayedCommand, joint_tables, model_urdf_text
+from fuzzypi_sim.model import (
+    PICKUP_MASS_BEFORE,
+    DelayedCommand,
+    joint_tables,
+    model_urdf_text,
+    sphere_inertia,
+)
 from fuzzypi_sim.model import block_of as _block
 from fuzzypi_sim.momentum import body_joint_inertia, momentum_about
 from fuzzypi_sim.sensors import encoder_reading, has_fallen, imu_reading, noise_streams
@@ -240,15 +246,16 @@ class HumanoidWorld(PhysicsClient):
             while link != -1:
                 carrying.add(link)
                 link = infos[link].parent
-            rows = [i for i, j in enumerate(self._implicit) if self._movable[j] in carrying]
-            self._carriers = [self._movable[self._implicit[i]] for i in rows]
+            implicit = [self._movable[i] for i in self._implicit]
+            rows = [i for i, joint in enumerate(implicit) if joint in carrying]
+            self._carriers = [implicit[i] for i in rows]
             self._carrier_axes = [
                 np.array(pb.getJointInfo(self.body, j, physicsClientId=c)[13])
                 for j in self._carriers
             ]
             self._carriers_block = np.ix_(rows, rows)
             added = cfg.payload_mass - PICKUP_MASS_BEFORE  # the tree keeps the load-time mass
-            self._pickup_increment = (added, 2.0 * added * cfg.payload_radius**2 / 5.0)
+            self._pickup_increment = (added, sphere_inertia(added, cfg.payload_radius))
 
     def _sole_corners(self, foot: int) -> np.ndarray:
         """The 4 corners of a foot's sole (its collision box's lowest face) in its CoM frame."""
@@ -373,7 +380,7 @@ class HumanoidWorld(PhysicsClient):
     def _pick_up(self) -> None:
         """The payload gets its mass and inertia (a solid sphere, as in the model)."""
         cfg = self.config
-        inertia = 2.0 * cfg.payload_mass * cfg.payload_radius**2 / 5.0
+        inertia = sphere_inertia(cfg.payload_mass, cfg.payload_radius)
         pb.changeDynamics(
             self.body,
             self._payload,
